@@ -1,0 +1,2 @@
+# The task's default curriculum.
+name: default

@@ -1,0 +1,2 @@
+# No curriculum: the task's final stage from the start (the 'none' ablation).
+name: none

@@ -1,0 +1,2 @@
+# Defaults of the eval group (EvalConfig in curriculum_rl/config/schema.py).
+{}

@@ -1,0 +1,2 @@
+# Metrics to metrics.csv only.
+backend: csv

@@ -1,0 +1,137 @@
+"""From a config to the objects a run needs: plugin, env config, stages, curriculum, env factory.
+
+Everything here is validated before any work starts, with messages that name the offending key
+and the valid choices.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from curriculum_rl.curriculum.curriculum import Curriculum
+from curriculum_rl.curriculum.generators import PromotionDefaults, stages_from_entries
+from curriculum_rl.curriculum.stage import Stage
+from curriculum_rl.envs.batched import BatchedEnv
+from curriculum_rl.registry import TaskPlugin, load_task
+
+
+class ConfigError(ValueError):
+    """A config value is invalid; the message names the key and what is allowed."""
+
+
+def to_container(node: Any) -> Any:
+    """Plain Python data from an OmegaConf node (or pass plain data through)."""
+    if isinstance(node, DictConfig) or OmegaConf.is_config(node):
+        return OmegaConf.to_container(node, resolve=True)
+    return node
+
+
+def resolve_env_config(plugin: TaskPlugin, overrides: Mapping[str, Any] | None) -> Any:
+    """The task's env config dataclass with ``overrides`` (``task.env.*``) applied and checked."""
+    base = OmegaConf.structured(plugin.env_config_type)
+    try:
+        merged = OmegaConf.merge(base, to_container(overrides) or {})
+    except Exception as exc:  # omegaconf raises several types for bad keys/values
+        fields = [f.name for f in dataclasses.fields(plugin.env_config_type)]
+        raise ConfigError(
+            f"bad task.env override for task {plugin.name!r}: {exc}\n"
+            f"task.env keys: {fields}"
+        ) from exc
+    return OmegaConf.to_object(merged)
+
+
+def curriculum_name(plugin: TaskPlugin, name: str) -> str:
+    """Resolve ``default`` and check the curriculum exists for the task."""
+    resolved = plugin.default_curriculum if name == "default" else name
+    if resolved not in plugin.curricula:
+        raise ConfigError(
+            f"task {plugin.name!r} has no curriculum {name!r}; "
+            f"curriculum choices: {', '.join(plugin.curriculum_names)}"
+        )
+    return resolved
+
+
+def build_stages(plugin: TaskPlugin, curriculum_cfg: Any) -> list[Stage]:
+    """The stage list from ``curriculum.stages`` (explicit) or the named generator."""
+    cfg = to_container(curriculum_cfg) or {}
+    params = dict(cfg.get("params") or {})
+    if cfg.get("stages"):
+        try:
+            promotion = params.pop("promotion", {})
+            defaults = PromotionDefaults(**{"metric": f"eval/{plugin.primary_metric}", **promotion})
+            return stages_from_entries(cfg["stages"], plugin.params_type(), defaults)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"curriculum.stages of task {plugin.name!r}: {exc}") from exc
+    name = curriculum_name(plugin, cfg.get("name", "default"))
+    generator = plugin.curricula[name]
+    accepted = inspect.signature(generator).parameters
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in accepted.values())
+    unknown = [] if takes_any else sorted(set(params) - set(accepted))
+    if unknown:
+        raise ConfigError(
+            f"curriculum {name!r} of task {plugin.name!r} has no parameter(s) {unknown} "
+            f"(curriculum.params); it accepts: {sorted(accepted)}"
+        )
+    try:
+        stages = list(generator(**params))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"curriculum {name!r} of task {plugin.name!r}: {exc}") from exc
+    if not stages:
+        raise ConfigError(f"curriculum {name!r} of task {plugin.name!r} produced no stages")
+    return stages
+
+
+def build_curriculum(plugin: TaskPlugin, curriculum_cfg: Any) -> Curriculum:
+    """The curriculum object of a run."""
+    cfg = to_container(curriculum_cfg) or {}
+    after_last = cfg.get("after_last", "continue")
+    if after_last not in ("continue", "stop"):
+        raise ConfigError(
+            f"curriculum.after_last={after_last!r}; choices: continue, stop"
+        )
+    stages = build_stages(plugin, cfg)
+    try:
+        return Curriculum(stages, after_last=after_last)
+    except ValueError as exc:
+        raise ConfigError(f"curriculum of task {plugin.name!r}: {exc}") from exc
+
+
+def resolve_variant(plugin: TaskPlugin, curriculum: Curriculum, on: str) -> tuple[str, Any]:
+    """Params to evaluate on: a task variant, a stage name/index, ``current`` or ``last``."""
+    if on in plugin.variants:
+        return on, plugin.variants[on]
+    if on == "current":
+        return curriculum.stage.name, curriculum.stage.params
+    if on == "last":
+        return curriculum.stages[-1].name, curriculum.stages[-1].params
+    names = [s.name for s in curriculum.stages]
+    if on in names:
+        return on, curriculum.stages[names.index(on)].params
+    if on.isdigit() and int(on) < len(names):
+        return names[int(on)], curriculum.stages[int(on)].params
+    raise ConfigError(
+        f"evaluate.on={on!r} is not a variant of task {plugin.name!r} "
+        f"({', '.join(plugin.variants) or 'none'}), a stage name, an index, 'current' or 'last'"
+    )
+
+
+@dataclass(frozen=True)
+class EnvFactory:
+    """Picklable ``(num_envs, seed) -> BatchedEnv`` for a task, params and env config.
+
+    Worker processes rebuild the plugin from its name, so nothing unpicklable crosses.
+    """
+
+    task: str
+    params: Any
+    env_config: Any
+
+    def __call__(self, num_envs: int, seed: int) -> BatchedEnv:
+        plugin = load_task(self.task)
+        return plugin.make_env(num_envs, self.params, self.env_config, seed)

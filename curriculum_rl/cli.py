@@ -1,0 +1,139 @@
+"""The ``curriculum-rl`` command.
+
+::
+
+    curriculum-rl task=baoding curriculum=sds              # train
+    curriculum-rl task=baoding curriculum=sds mode=show    # print the resolved stage table
+    curriculum-rl task=baoding mode=eval evaluate.checkpoint=<run dir> evaluate.on=P2
+    curriculum-rl -m task=baoding curriculum=none,location_only,speed_only,sds seed=0,1,2
+    curriculum-rl --list-tasks                             # installed tasks and their curricula
+
+Overrides are checked against the typed schema before Hydra starts, so a misspelt key fails
+at once with the valid keys; config-group choices are checked by Hydra (it lists the options);
+task, curriculum and checkpoint errors are reported as one clear line, not a traceback.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import sys
+import typing
+from pathlib import Path
+from typing import Any
+
+from curriculum_rl.build import ConfigError
+from curriculum_rl.config.schema import Config, register_configs
+from curriculum_rl.registry import BrokenPluginError, TaskNotFoundError, list_tasks, load_task
+
+# Errors that are the user's to fix: one line, no traceback, exit code 2.
+_USER_ERRORS = (ConfigError, TaskNotFoundError, BrokenPluginError)
+_GROUPS = {"task", "curriculum", "algo", "collector", "eval", "logger", "checkpoint"}
+# Subtrees whose keys are validated later against the plugin's own types.
+_FREE = {("task", "env"), ("curriculum", "params"), ("curriculum", "stages")}
+
+
+def _nested_schema(cls: type, name: str) -> type | None:
+    hint = typing.get_type_hints(cls).get(name)
+    return hint if isinstance(hint, type) and dataclasses.is_dataclass(hint) else None
+
+
+def check_override_keys(overrides: list[str]) -> None:
+    """Fail fast on override keys the schema does not have, naming the valid ones."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except Exception as exc:
+        raise ConfigError(f"cannot parse overrides {overrides}: {exc}") from exc
+    for override in parsed:
+        key = override.key_or_group
+        if key.startswith("hydra") or override.package is not None:
+            continue
+        parts = key.split(".")
+        if len(parts) == 1 and parts[0] in _GROUPS | {"task_curriculum"}:
+            continue  # a config-group choice: Hydra checks it and lists the options
+        cls: type | None = Config
+        for depth, part in enumerate(parts):
+            if tuple(parts[:depth]) in _FREE or cls is None:
+                break
+            fields = [f.name for f in dataclasses.fields(cls)]
+            if part not in fields:
+                where = ".".join(parts[:depth]) or "the top level"
+                close = difflib.get_close_matches(part, fields, n=3)
+                hint = f" (did you mean {', '.join(close)}?)" if close else ""
+                raise ConfigError(
+                    f"unknown config key '{key}'{hint}; keys of {where}: {', '.join(fields)}"
+                )
+            cls = _nested_schema(cls, part)
+
+
+def print_tasks() -> None:
+    """Print the installed tasks with their curricula."""
+    for name in list_tasks():
+        try:
+            plugin = load_task(name)
+        except BrokenPluginError as exc:
+            print(f"{name}: BROKEN — {exc}")
+            continue
+        print(f"{name}: {plugin.description}")
+        print(f"  curricula: {', '.join(plugin.curriculum_names)} (default: {plugin.default_curriculum})")
+        metrics = ", ".join(m.name for m in plugin.metrics)
+        print(f"  metrics: {metrics} (primary: {plugin.primary_metric})")
+        if plugin.variants:
+            print(f"  variants: {', '.join(plugin.variants)}")
+
+
+def _run(cfg: Any) -> Any:
+    from hydra.core.hydra_config import HydraConfig
+
+    from curriculum_rl import commands
+
+    mode = cfg.mode
+    if mode == "show":
+        return commands.show(cfg)
+    run_dir = cfg.run_dir or HydraConfig.get().runtime.output_dir
+    if mode == "train":
+        return commands.train_command(cfg, Path(run_dir))
+    if mode == "eval":
+        return commands.evaluate_command(cfg, Path(run_dir))
+    raise ConfigError(f"mode={mode!r}; choices: train, show, eval")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--list-tasks" in argv:
+        print_tasks()
+        return
+    try:
+        check_override_keys([a for a in argv if not a.startswith("-")])
+    except ConfigError as exc:
+        print(f"curriculum-rl: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+    import hydra
+
+    register_configs()
+
+    @hydra.main(version_base=None, config_path="pkg://curriculum_rl.conf", config_name="config")
+    def _entry(cfg: Any) -> Any:
+        from curriculum_rl.train.checkpoint import CheckpointError
+        from curriculum_rl.train.collection import EnvWorkerError
+        from curriculum_rl.train.ppo import TrainingDivergedError
+
+        try:
+            return _run(cfg)
+        except (*_USER_ERRORS, CheckpointError) as exc:
+            print(f"curriculum-rl: error: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
+        except (TrainingDivergedError, EnvWorkerError) as exc:
+            print(f"curriculum-rl: training stopped: {exc}", file=sys.stderr)
+            raise SystemExit(1) from None
+
+    sys.argv = [sys.argv[0], *argv]
+    _entry()
+
+
+if __name__ == "__main__":
+    main()

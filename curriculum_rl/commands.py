@@ -1,0 +1,180 @@
+"""What each ``mode`` of the CLI does: ``show``, ``train`` and ``eval``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from curriculum_rl.build import (
+    ConfigError,
+    build_curriculum,
+    resolve_env_config,
+    resolve_variant,
+    to_container,
+)
+from curriculum_rl.curriculum.table import format_stage_table
+from curriculum_rl.registry import load_task
+
+
+def show(cfg: DictConfig) -> str:
+    """Print (and return) the resolved stage table of ``task`` × ``curriculum``."""
+    plugin = load_task(cfg.task.name)
+    resolve_env_config(plugin, cfg.task.get("env"))
+    curriculum = build_curriculum(plugin, cfg.curriculum)
+    name = plugin.default_curriculum if cfg.curriculum.name == "default" else cfg.curriculum.name
+    header = (
+        f"task {plugin.name} · curriculum {name} · {len(curriculum.stages)} stages · "
+        f"after the last stage: {curriculum.after_last}"
+    )
+    text = f"{header}\n\n{format_stage_table(curriculum.stages)}"
+    print(text)
+    return text
+
+
+def train_command(cfg: DictConfig, run_dir: Path) -> Any:
+    """Train, then print where the run ended."""
+    from curriculum_rl.train.trainer import train
+
+    result = train(cfg, run_dir)
+    print(
+        f"run {result.run_dir}: {result.frames} frames, stage {result.stage} "
+        f"({result.stage_name}), curriculum finished: {result.curriculum_finished}"
+    )
+    return result
+
+
+def load_policy(checkpoint: str | Path) -> tuple[Path, dict[str, Any], Any, Any]:
+    """The actor (and critic) of a checkpoint, rebuilt from the config saved in it."""
+    from curriculum_rl.train.checkpoint import load_checkpoint
+    from curriculum_rl.train.trainer import build_networks
+
+    path, payload = load_checkpoint(checkpoint)
+    saved = OmegaConf.create(payload["config"])
+    obs_dim = int(payload["task"]["obs_dim"])
+    act_dim = int(payload["actor"]["head.mean.bias"].shape[0])
+    actor, critic = build_networks(saved, obs_dim, act_dim)
+    actor.load_state_dict(payload["actor"])
+    critic.load_state_dict(payload["critic"])
+    actor.eval()
+    critic.eval()
+    return path, payload, actor, critic
+
+
+def evaluate_command(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
+    """Evaluate a checkpoint on a variant; print mean ± SEM overall and per condition."""
+    from curriculum_rl.train.evaluation import EvalResult, run_episodes
+
+    e = cfg.evaluate
+    target = e.checkpoint or cfg.get("resume")
+    if not target:
+        raise ConfigError("mode=eval needs evaluate.checkpoint=<checkpoint file or run directory>")
+    path, payload, actor, _ = load_policy(target)
+    saved = OmegaConf.create(payload["config"])
+    if saved.task.name != cfg.task.name:
+        raise ConfigError(
+            f"checkpoint {path} was trained on task {saved.task.name!r}, not {cfg.task.name!r}"
+        )
+    plugin = load_task(saved.task.name)
+    env_config = resolve_env_config(plugin, saved.task.get("env"))
+    curriculum = build_curriculum(plugin, saved.curriculum)
+    curriculum.load_state_dict(payload["curriculum"])
+    label, params = resolve_variant(plugin, curriculum, str(e.on))
+    env = plugin.make_env(int(e.num_envs), params, env_config, int(e.seed))
+    torch.set_num_threads(1)
+    try:
+        env.set_params(params)
+        stats = run_episodes(env, actor, int(e.episodes), int(e.seed))
+    finally:
+        env.close()
+    result = EvalResult(stats, plugin.condition_names)
+    summary = result.summary("")
+    out_dir = Path(e.out_dir) if e.out_dir else path.parent.parent / "eval" / label
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "summary.json").write_text(
+        json.dumps({"checkpoint": str(path), "on": label, "episodes": len(stats["episode_length"]),
+                    "metrics": summary}, indent=2)
+    )
+    _write_episodes_csv(out_dir / "episodes.csv", stats)
+    print(_format_summary(plugin, label, path, summary, len(stats["episode_length"])))
+    if e.video:
+        video = record_video(plugin, actor, params, env_config, int(e.seed), out_dir / "episode.mp4")
+        print(f"video: {video}")
+    print(f"results: {out_dir}")
+    return summary
+
+
+def _write_episodes_csv(path: Path, stats: dict[str, np.ndarray]) -> None:
+    keys = list(stats)
+    rows = np.stack([stats[k] for k in keys], axis=1)
+    header = ",".join(["episode", *keys])
+    lines = [header] + [",".join([str(i), *(f"{v:.6g}" for v in row)]) for i, row in enumerate(rows)]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _format_summary(plugin: Any, label: str, path: Path, summary: dict[str, float], n: int) -> str:
+    lines = [f"{plugin.name} on {label}: {n} episodes, checkpoint {path}"]
+    names = [m.name for m in plugin.metrics] + ["episode_length", "episode_return"]
+    for name in names:
+        if name in summary:
+            lines.append(f"  {name:<18} {summary[name]:.4f} ± {summary.get(name + '_sem', float('nan')):.4f} (SEM)")
+    for cname in plugin.condition_names:
+        key = f"{cname}/{plugin.primary_metric}"
+        if key in summary:
+            lines.append(
+                f"  {cname:<6} {plugin.primary_metric} {summary[key]:.4f} "
+                f"({int(summary[cname + '/episodes'])} episodes)"
+            )
+    return "\n".join(lines)
+
+
+def record_video(
+    plugin: Any, actor: Any, params: Any, env_config: Any, seed: int, out: Path
+) -> Path:
+    """Render one deterministic episode to a video (or PNG frames if no encoder is found)."""
+    from curriculum_rl.train.evaluation import run_episodes
+
+    if plugin.render is None:
+        raise ConfigError(f"task {plugin.name!r} has no renderer; evaluate.video is unavailable")
+    env = plugin.make_env(1, params, env_config, seed)
+    frames: list[np.ndarray] = []
+    try:
+        env.set_params(params)
+        run_episodes(env, actor, 1, seed, on_step=lambda _: frames.append(plugin.render(env, 0)))
+    finally:
+        env.close()
+    return _write_video(frames, out, fps=int(round(1.0 / getattr(env, "control_dt", 0.025))))
+
+
+def _write_video(frames: list[np.ndarray], out: Path, fps: int) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import animation
+    from matplotlib import pyplot as plt
+
+    fig = plt.figure(figsize=(frames[0].shape[1] / 100, frames[0].shape[0] / 100), dpi=100)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.axis("off")
+    image = ax.imshow(frames[0])
+
+    def draw(i: int) -> Any:
+        image.set_data(frames[i])
+        return (image,)
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(frames), blit=True)
+    try:
+        anim.save(str(out), writer=animation.FFMpegWriter(fps=fps))
+        result = out
+    except (FileNotFoundError, RuntimeError):
+        result = out.with_suffix(".gif")
+        anim.save(str(result), writer=animation.PillowWriter(fps=fps))
+    plt.close(fig)
+    return result
+
+
+__all__ = ["evaluate_command", "load_policy", "record_video", "show", "to_container", "train_command"]

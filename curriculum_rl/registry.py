@@ -1,0 +1,181 @@
+"""Task plugins and their discovery through the ``curriculum_rl.tasks`` entry-point group.
+
+A task package exposes one :class:`TaskPlugin` object and registers it in its
+``pyproject.toml``::
+
+    [project.entry-points."curriculum_rl.tasks"]
+    my_task = "my_package.plugin:PLUGIN"
+
+:func:`list_tasks` reads the entry-point names without importing anything; :func:`load_task`
+imports exactly one plugin and fails loudly, naming the entry point, if it is broken.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib.metadata import EntryPoint, entry_points
+from pathlib import Path
+from typing import Any
+
+from curriculum_rl.envs.batched import BatchedEnv
+
+ENTRY_POINT_GROUP = "curriculum_rl.tasks"
+
+
+class TaskNotFoundError(LookupError):
+    """Raised for a task name no installed plugin provides."""
+
+
+class BrokenPluginError(ImportError):
+    """Raised when an entry point cannot be loaded or does not hold a :class:`TaskPlugin`."""
+
+
+@dataclass(frozen=True)
+class MetricSpec:
+    """A per-episode metric a task reports.
+
+    Attributes:
+        name: key in ``StepResult.episode`` and, prefixed, in the logs (``eval/<name>``).
+        description: one line for the README and ``--list-tasks``.
+        higher_is_better: direction used by plateau criteria and plots.
+    """
+
+    name: str
+    description: str
+    higher_is_better: bool = True
+
+
+# A stage generator turns a few keyword parameters into the ordered stage list.
+StageGenerator = Callable[..., Sequence[Any]]
+
+
+@dataclass(frozen=True)
+class TaskPlugin:
+    """Everything the core needs to know about a task.
+
+    Attributes:
+        name: snake_case task name used on the command line (``task=<name>``).
+        description: one line shown by ``curriculum-rl --list-tasks``.
+        params_type: dataclass of the knobs curricula turn (one instance per stage).
+        env_config_type: dataclass of the run-wide env options (observation variant, ...).
+        make_env: ``make_env(num_envs, params, env_config, seed) -> BatchedEnv``.
+        metrics: the metrics the env reports per episode.
+        primary_metric: the success metric (e.g. ``solved_fraction``) curricula promote on.
+        curricula: curriculum name -> stage generator ``(params_type defaults, **kwargs) -> stages``.
+        default_curriculum: the curriculum used for ``curriculum=default``.
+        variants: named params presets to evaluate on (e.g. Baoding's ``P1``, ``P2``).
+        condition_names: names of the values of the episode statistic ``condition`` (e.g.
+            ``("hold", "cw", "ccw")``); evaluation then also reports each metric per condition.
+        render: optional ``render(env, index) -> RGB array`` for videos.
+        config_dir: a directory with Hydra configs (``task/<name>.yaml``, ``curriculum/*.yaml``,
+            ``task_curriculum/<name>_<curriculum>.yaml``); ``None`` if the plugin has none.
+    """
+
+    name: str
+    description: str
+    params_type: type
+    env_config_type: type
+    make_env: Callable[..., BatchedEnv]
+    metrics: tuple[MetricSpec, ...]
+    primary_metric: str
+    curricula: Mapping[str, StageGenerator]
+    default_curriculum: str
+    variants: Mapping[str, Any] = field(default_factory=dict)
+    condition_names: tuple[str, ...] = ()
+    render: Callable[..., Any] | None = None
+    config_dir: Path | None = None
+
+    def __post_init__(self) -> None:
+        if not dataclasses.is_dataclass(self.params_type):
+            raise TypeError(f"task {self.name!r}: params_type must be a dataclass")
+        if not dataclasses.is_dataclass(self.env_config_type):
+            raise TypeError(f"task {self.name!r}: env_config_type must be a dataclass")
+        names = {m.name for m in self.metrics}
+        if self.primary_metric not in names:
+            raise ValueError(
+                f"task {self.name!r}: primary_metric {self.primary_metric!r} is not one of "
+                f"its metrics {sorted(names)}"
+            )
+        if self.default_curriculum not in self.curricula:
+            raise ValueError(
+                f"task {self.name!r}: default_curriculum {self.default_curriculum!r} is not one "
+                f"of its curricula {sorted(self.curricula)}"
+            )
+
+    @property
+    def curriculum_names(self) -> list[str]:
+        """The curricula this task offers, ``default`` first."""
+        return ["default", *sorted(self.curricula)]
+
+
+def _entry_points() -> dict[str, EntryPoint]:
+    found: dict[str, EntryPoint] = {}
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        # The same distribution can be visible twice (e.g. editable + site-packages); first wins.
+        found.setdefault(ep.name, ep)
+    return found
+
+
+def list_tasks() -> list[str]:
+    """Names of the installed tasks, read from entry-point metadata without importing them."""
+    return sorted(_entry_points())
+
+
+def task_config_dirs() -> list[Path]:
+    """Config directories of all installed plugins, found without importing plugin code.
+
+    By convention a plugin keeps its Hydra configs in ``conf/`` beside the module that holds the
+    plugin object. Only top-level packages are located, with ``importlib.util.find_spec``, which
+    does not execute them.
+    """
+    dirs: list[Path] = []
+    for ep in _entry_points().values():
+        parts = ep.module.split(".")
+        spec = importlib.util.find_spec(parts[0])
+        if spec is None:
+            continue
+        roots = list(spec.submodule_search_locations or [])
+        if not roots and spec.origin:
+            roots = [str(Path(spec.origin).parent)]
+        for root in roots:
+            module_dir = Path(root, *parts[1:-1]) if len(parts) > 1 else Path(root)
+            candidate = module_dir / "conf"
+            if candidate.is_dir() and candidate not in dirs:
+                dirs.append(candidate)
+    return dirs
+
+
+def load_task(name: str) -> TaskPlugin:
+    """Import and return the plugin registered as ``name``.
+
+    Raises:
+        TaskNotFoundError: no installed plugin has that name (the message lists those that do).
+        BrokenPluginError: the entry point fails to import or holds something else.
+    """
+    eps = _entry_points()
+    if name not in eps:
+        available = ", ".join(sorted(eps)) or "(none installed)"
+        raise TaskNotFoundError(f"unknown task {name!r}; installed tasks: {available}")
+    ep = eps[name]
+    try:
+        plugin = ep.load()
+    except Exception as exc:  # any import-time failure of third-party code
+        raise BrokenPluginError(
+            f"task plugin {name!r} (entry point '{ep.value}' in group '{ENTRY_POINT_GROUP}') "
+            f"failed to load: {type(exc).__name__}: {exc}"
+        ) from exc
+    if callable(plugin) and not isinstance(plugin, TaskPlugin):
+        plugin = plugin()
+    if not isinstance(plugin, TaskPlugin):
+        raise BrokenPluginError(
+            f"task plugin {name!r} (entry point '{ep.value}') is a {type(plugin).__name__}, "
+            "not a curriculum_rl.TaskPlugin"
+        )
+    if plugin.name != name:
+        raise BrokenPluginError(
+            f"entry point {name!r} ('{ep.value}') holds the plugin of task {plugin.name!r}"
+        )
+    return plugin

@@ -1,0 +1,125 @@
+"""Checkpoints: everything needed to continue a run exactly, written atomically.
+
+A checkpoint is one ``torch.save`` file holding a plain dict:
+
+============== =========================================================================
+key            content
+============== =========================================================================
+format         ``CHECKPOINT_FORMAT`` (bumped on incompatible changes)
+actor          actor ``state_dict`` (includes the observation-normaliser statistics)
+critic         critic ``state_dict``
+optimizer      Adam ``state_dict``
+reward_scaler  reward-scaling statistics
+curriculum     ``Curriculum.state_dict()`` (stage, criterion state, timeline)
+counters       global frames, frames in the current stage, iterations, last eval/ckpt frames
+rng            torch, numpy and Python RNG states
+config         the resolved run config (plain dict)
+============== =========================================================================
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import random
+import re
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+CHECKPOINT_FORMAT = 1
+_NAME = re.compile(r"ckpt_(\d+)\.pt$")
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint is missing, unreadable or from an incompatible run."""
+
+
+def rng_state() -> dict[str, Any]:
+    """The global RNG states (torch, numpy, Python)."""
+    return {
+        "torch": torch.get_rng_state(),
+        "numpy": np.random.get_state(),
+        "python": random.getstate(),
+    }
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    """Restore :func:`rng_state`."""
+    torch.set_rng_state(state["torch"])
+    np.random.set_state(state["numpy"])
+    random.setstate(state["python"])
+
+
+def save_checkpoint(path: Path, payload: dict[str, Any]) -> Path:
+    """Write ``payload`` to ``path`` atomically (temporary file, fsync, rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with open(tmp, "wb") as f:
+        torch.save({"format": CHECKPOINT_FORMAT, **payload}, f)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def checkpoint_path(directory: Path, frames: int) -> Path:
+    """The file name of the checkpoint at ``frames``."""
+    return directory / f"ckpt_{frames:012d}.pt"
+
+
+def list_checkpoints(directory: Path) -> list[Path]:
+    """Checkpoints in ``directory``, oldest first."""
+    if not directory.is_dir():
+        return []
+    found = [p for p in directory.iterdir() if _NAME.search(p.name)]
+    return sorted(found, key=lambda p: int(_NAME.search(p.name).group(1)))
+
+
+def resolve_checkpoint(target: str | os.PathLike[str]) -> Path:
+    """A checkpoint file from a file path or a run directory (its latest checkpoint)."""
+    path = Path(target).expanduser()
+    if path.is_dir():
+        candidates = list_checkpoints(path / "checkpoints") or list_checkpoints(path)
+        if not candidates:
+            raise CheckpointError(
+                f"no checkpoint found in {path} (looked for checkpoints/ckpt_*.pt); "
+                "pass a checkpoint file or a run directory that has written one"
+            )
+        return candidates[-1]
+    if not path.exists():
+        raise CheckpointError(f"checkpoint {path} does not exist")
+    return path
+
+
+def load_checkpoint(target: str | os.PathLike[str]) -> tuple[Path, dict[str, Any]]:
+    """Read a checkpoint; a missing, truncated or foreign file raises :class:`CheckpointError`."""
+    path = resolve_checkpoint(target)
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=False)
+    except (EOFError, RuntimeError, pickle.UnpicklingError, zipfile.BadZipFile, OSError) as exc:
+        raise CheckpointError(
+            f"checkpoint {path} is unreadable ({type(exc).__name__}: {exc}); it may be truncated "
+            "or corrupt — resume from an earlier checkpoint in the same directory"
+        ) from exc
+    if not isinstance(payload, dict) or "format" not in payload:
+        raise CheckpointError(f"{path} is not a curriculum-rl checkpoint")
+    if payload["format"] != CHECKPOINT_FORMAT:
+        raise CheckpointError(
+            f"checkpoint {path} has format {payload['format']}, this version reads "
+            f"{CHECKPOINT_FORMAT}"
+        )
+    missing = {"actor", "critic", "optimizer", "curriculum", "counters", "config"} - set(payload)
+    if missing:
+        raise CheckpointError(f"checkpoint {path} lacks {sorted(missing)}")
+    return path, payload
+
+
+def prune_checkpoints(directory: Path, keep_last: int, keep: set[Path]) -> None:
+    """Delete all but the newest ``keep_last`` checkpoints, never those in ``keep``."""
+    periodic = [p for p in list_checkpoints(directory) if p not in keep]
+    for old in periodic[: max(0, len(periodic) - keep_last)]:
+        old.unlink(missing_ok=True)

@@ -1,0 +1,171 @@
+"""The PPO step: GAE on a collected batch, then epochs of minibatch updates over sub-trajectories.
+
+Built from TorchRL's ``GAE`` and ``ClipPPOLoss``. Values come from collection (the critic runs
+in the collection policy, so its recurrent state is the true one); the value of each step's next
+observation is one batched critic step from the stored post-step state, which bootstraps
+time-limit truncations correctly. Minibatches are whole sub-trajectories of
+``sequence_length`` steps, each starting from the recurrent state stored at collection.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+
+from curriculum_rl.models.policy import LOG_PROB_KEY, SequenceCritic, loss_actor
+from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic
+
+
+class TrainingDivergedError(RuntimeError):
+    """A non-finite value appeared in observations, losses or gradients."""
+
+
+_LOSS_KEYS = (
+    "observation",
+    "is_init",
+    "actor_h",
+    "actor_c",
+    "critic_h",
+    "critic_c",
+    "action",
+    LOG_PROB_KEY,
+    "advantage",
+    "value_target",
+    "state_value",
+)
+_LOGGED = (
+    "loss_objective",
+    "loss_critic",
+    "loss_entropy",
+    "entropy",
+    "clip_fraction",
+    "kl_approx",
+    "explained_variance",
+)
+
+
+class PPO:
+    """LSTM-PPO updates with settings that stages may change (see ``Stage.algo``).
+
+    Args:
+        actor: recurrent actor.
+        critic: recurrent critic.
+        settings: algorithm settings (``lr``, ``clip_epsilon``, ``entropy_coeff``, ...).
+    """
+
+    def __init__(
+        self, actor: RecurrentActor, critic: RecurrentCritic, settings: Mapping[str, Any]
+    ) -> None:
+        self.actor, self.critic = actor, critic
+        self.loss = ClipPPOLoss(
+            loss_actor(actor),
+            SequenceCritic(critic),
+            clip_epsilon=float(settings["clip_epsilon"]),
+            entropy_coeff=float(settings["entropy_coeff"]),
+            critic_coeff=float(settings["critic_coeff"]),
+            loss_critic_type="l2",
+            normalize_advantage=bool(settings.get("normalize_advantage", True)),
+            functional=False,
+        )
+        self.loss.set_keys(sample_log_prob=LOG_PROB_KEY)
+        self.gae = GAE(
+            gamma=float(settings["gamma"]),
+            lmbda=float(settings["gae_lambda"]),
+            value_network=None,
+        )
+        self.parameters = [*actor.parameters(), *critic.parameters()]
+        self.optimizer = torch.optim.Adam(
+            self.parameters, lr=float(settings["lr"]), eps=float(settings.get("adam_eps", 1e-5))
+        )
+        self.settings: dict[str, Any] = {}
+        self.apply_settings(settings)
+
+    def apply_settings(self, settings: Mapping[str, Any]) -> None:
+        """Use new settings from now on (learning rate, clip, coefficients, batch shapes)."""
+        self.settings.update(settings)
+        s = self.settings
+        for group in self.optimizer.param_groups:
+            group["lr"] = float(s["lr"])
+        self.loss.clip_epsilon.fill_(float(s["clip_epsilon"]))
+        self.loss.entropy_coeff.fill_(float(s["entropy_coeff"]))
+        self.loss.critic_coeff.fill_(float(s["critic_coeff"]))
+        self.gae.gamma.fill_(float(s["gamma"]))
+        self.gae.lmbda.fill_(float(s["gae_lambda"]))
+
+    def reset_optimizer(self) -> None:
+        """Forget Adam's moment estimates (a transition configured to reset the optimizer)."""
+        self.optimizer.state.clear()
+
+    @torch.no_grad()
+    def compute_advantages(self, batch: TensorDictBase) -> TensorDictBase:
+        """Add ``advantage`` and ``value_target`` to a ``[N, T]`` batch (rewards already scaled)."""
+        nxt = batch.get("next")
+        flat = nxt.reshape(-1)
+        value, _, _ = self.critic.step(
+            flat.get("observation"),
+            flat.get("critic_h"),
+            flat.get("critic_c"),
+            torch.zeros(flat.shape[0], 1, dtype=torch.bool),
+        )
+        nxt.set("state_value", value.reshape(*batch.shape, 1))
+        return self.gae(batch)
+
+    def update(self, batch: TensorDictBase) -> dict[str, float]:
+        """Run ``epochs`` passes of minibatch updates over ``batch``; return mean statistics."""
+        s = self.settings
+        seq_len, mb_frames = int(s["sequence_length"]), int(s["minibatch_size"])
+        n_env, n_steps = batch.shape
+        if n_steps % seq_len or mb_frames % seq_len:
+            raise ValueError(
+                f"algo.sequence_length={seq_len} must divide algo.steps_per_env={n_steps} and "
+                f"algo.minibatch_size={mb_frames}"
+            )
+        chunks = batch.select(*_LOSS_KEYS).reshape(n_env, n_steps // seq_len, seq_len)
+        chunks = chunks.reshape(-1, seq_len)
+        per_mb = mb_frames // seq_len
+        if per_mb > chunks.shape[0]:
+            raise ValueError(
+                f"algo.minibatch_size={mb_frames} exceeds the batch of {n_env * n_steps} frames"
+            )
+        totals = dict.fromkeys((*_LOGGED, "grad_norm"), 0.0)
+        count = 0
+        for _ in range(int(s["epochs"])):
+            order = torch.randperm(chunks.shape[0])
+            for start in range(0, chunks.shape[0] - per_mb + 1, per_mb):
+                minibatch = chunks[order[start : start + per_mb]]
+                out = self.loss(minibatch)
+                total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                if not torch.isfinite(total):
+                    raise TrainingDivergedError(
+                        f"non-finite PPO loss ({', '.join(f'{k}={out[k].item():.4g}' for k in ('loss_objective', 'loss_critic', 'loss_entropy'))})"
+                    )
+                self.optimizer.zero_grad(set_to_none=True)
+                total.backward()
+                grad_norm = torch.nn.utils.clip_grad_norm_(self.parameters, float(s["max_grad_norm"]))
+                if not torch.isfinite(grad_norm):
+                    raise TrainingDivergedError(f"non-finite gradient norm ({grad_norm.item()})")
+                self.optimizer.step()
+                for key in _LOGGED:
+                    if key in out.keys():
+                        totals[key] += float(out[key].detach().float().mean())
+                totals["grad_norm"] += float(grad_norm)
+                count += 1
+        stats = {f"train/{k}": v / max(count, 1) for k, v in totals.items()}
+        stats["train/updates"] = float(count)
+        stats["train/action_std"] = float(self.actor.head.log_std.detach().exp().mean())
+        stats["train/lr"] = float(s["lr"])
+        return stats
+
+    def state_dict(self) -> dict[str, Any]:
+        """Optimizer state (settings are re-derived from the curriculum on resume)."""
+        return self.optimizer.state_dict()
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore the optimizer state, keeping the current settings' learning rate."""
+        self.optimizer.load_state_dict(state)
+        self.apply_settings(self.settings)

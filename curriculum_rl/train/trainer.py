@@ -1,0 +1,477 @@
+"""The training entry function: task → envs → LSTM actor/critic → collector → GAE/PPO → logger →
+curriculum, in one readable loop.
+
+Loop: collect a batch → count frames per stage → scale rewards → advantages → PPO epochs →
+update normalisation → every ``eval.every_frames``: evaluate, ``curriculum.observe``, transition
+if promoted → checkpoint and log. Faults (non-finite values, dead env workers) stop the run with
+a clear message and keep the last good checkpoint.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from curriculum_rl.build import ConfigError, EnvFactory, build_curriculum, resolve_env_config, to_container
+from curriculum_rl.curriculum.curriculum import Curriculum
+from curriculum_rl.curriculum.transition import StageTransition
+from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE
+from curriculum_rl.models.normalization import RewardScaler, RunningMeanStd
+from curriculum_rl.models.policy import CollectorPolicy
+from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic
+from curriculum_rl.registry import TaskPlugin, load_task
+from curriculum_rl.train.checkpoint import (
+    CheckpointError,
+    checkpoint_path,
+    load_checkpoint,
+    prune_checkpoints,
+    rng_state,
+    save_checkpoint,
+    set_rng_state,
+)
+from curriculum_rl.train.collection import EnvWorkerError, ExperienceCollector
+from curriculum_rl.train.evaluation import evaluate
+from curriculum_rl.train.plots import plot_learning_curve
+from curriculum_rl.train.ppo import PPO, TrainingDivergedError
+from curriculum_rl.train.run_dir import MetricsLogger, RunDir
+
+
+@dataclass
+class TrainResult:
+    """Where a run ended.
+
+    Attributes:
+        run_dir: the run directory.
+        frames: global frames collected.
+        stage: index of the stage the run ended in.
+        stage_name: its name.
+        curriculum_finished: the last stage's criterion fired.
+        last_metrics: the last evaluation's metrics.
+    """
+
+    run_dir: Path
+    frames: int
+    stage: int
+    stage_name: str
+    curriculum_finished: bool
+    last_metrics: dict[str, float]
+
+
+@dataclass
+class Counters:
+    """Frame and iteration counters (checkpointed)."""
+
+    frames: int = 0
+    frames_in_stage: int = 0
+    iterations: int = 0
+    last_eval_frame: int = 0
+    last_ckpt_frame: int = 0
+
+
+def build_networks(cfg: Any, obs_dim: int, act_dim: int) -> tuple[RecurrentActor, RecurrentCritic]:
+    """Actor and critic sharing one observation normaliser (as VecNormalize in front of both)."""
+    a = cfg.algo
+    norm = RunningMeanStd(obs_dim, clip=float(a.obs_clip))
+    mlp = tuple(int(w) for w in a.mlp_hidden)
+    actor = RecurrentActor(
+        norm, obs_dim, act_dim, int(a.lstm_hidden), mlp, float(a.log_std_init), int(a.lstm_layers)
+    )
+    critic = RecurrentCritic(norm, obs_dim, int(a.lstm_hidden), mlp, int(a.lstm_layers))
+    return actor, critic
+
+
+def recurrent_state_spec(actor: RecurrentActor, critic: RecurrentCritic) -> dict[str, tuple]:
+    """The recurrent-state entries the envs must zero at episode starts."""
+    a, c = actor.trunk.state_shape, critic.trunk.state_shape
+    return {"actor_h": a, "actor_c": a, "critic_h": c, "critic_c": c}
+
+
+class Trainer:
+    """One run. Use :func:`train`; the class exists to keep the loop's helpers together."""
+
+    def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
+        self.cfg = cfg
+        self.run = RunDir(run_dir)
+        torch.set_num_threads(int(cfg.collector.torch_threads))
+        self.plugin: TaskPlugin = load_task(cfg.task.name)
+        self.env_config = resolve_env_config(self.plugin, cfg.task.get("env"))
+        self.curriculum: Curriculum = build_curriculum(self.plugin, cfg.curriculum)
+        self.base_algo = to_container(cfg.algo)
+        self._check_batch_shapes(self.curriculum.algo_settings(self.base_algo))
+        self.counters = Counters()
+        self.resume_payload = None
+        if cfg.get("resume"):
+            path, self.resume_payload = load_checkpoint(cfg.resume)
+            self._check_resume_compatible(path, self.resume_payload)
+        self._seed(int(cfg.seed))
+        probe = self.plugin.make_env(1, self.curriculum.stage.params, self.env_config, 0)
+        obs_dim, act_dim = probe.observation_size, probe.action_size
+        probe.close()
+        self.actor, self.critic = build_networks(cfg, obs_dim, act_dim)
+        self.obs_norm = self.actor.trunk.obs_norm
+        self.ppo = PPO(self.actor, self.critic, self.curriculum.algo_settings(self.base_algo))
+        num_envs = int(cfg.collector.num_envs)
+        self.reward_scaler = RewardScaler(
+            num_envs, float(cfg.algo.gamma), clip=float(cfg.algo.reward_clip)
+        )
+        if self.resume_payload is not None:
+            self._restore(self.resume_payload)
+        self.transition = StageTransition(
+            reset_optimizer=bool(cfg.curriculum.reset_optimizer),
+            reset_normalizer=bool(cfg.curriculum.reset_normalizer),
+            checkpoint=bool(cfg.checkpoint.on_transition),
+        )
+        self._transition_ckpts: set[Path] = set()
+        self.logger = MetricsLogger(self.run, tensorboard=cfg.logger.backend == "tensorboard")
+        self.last_metrics: dict[str, float] = {}
+        self._collector: ExperienceCollector | None = None
+        self._eval_env = None
+
+    # ----------------------------------------------------------------- setup helpers
+    def _seed(self, seed: int) -> None:
+        torch.manual_seed(seed)
+        np.random.seed(seed % 2**32)
+        random.seed(seed)
+
+    def _check_batch_shapes(self, settings: Mapping[str, Any]) -> None:
+        c = self.cfg.collector
+        steps, rollout = int(settings["steps_per_env"]), int(c.rollout_length)
+        if steps % rollout:
+            raise ConfigError(
+                f"algo.steps_per_env={steps} must be a multiple of "
+                f"collector.rollout_length={rollout}"
+            )
+        seq, mb = int(settings["sequence_length"]), int(settings["minibatch_size"])
+        if steps % seq or mb % seq:
+            raise ConfigError(
+                f"algo.sequence_length={seq} must divide algo.steps_per_env={steps} and "
+                f"algo.minibatch_size={mb}"
+            )
+        if mb > steps * int(c.num_envs):
+            raise ConfigError(
+                f"algo.minibatch_size={mb} exceeds a batch of "
+                f"{steps} x {c.num_envs} = {steps * int(c.num_envs)} frames"
+            )
+
+    def _check_resume_compatible(self, path: Path, payload: Mapping[str, Any]) -> None:
+        saved = payload["config"]
+        if saved["task"]["name"] != self.cfg.task.name:
+            raise CheckpointError(
+                f"checkpoint {path} is for task {saved['task']['name']!r}, "
+                f"not {self.cfg.task.name!r}"
+            )
+        for key in ("lstm_hidden", "lstm_layers", "mlp_hidden"):
+            if saved["algo"][key] != to_container(self.cfg.algo[key]):
+                raise CheckpointError(
+                    f"checkpoint {path} has algo.{key}={saved['algo'][key]}, "
+                    f"the config says {self.cfg.algo[key]}"
+                )
+
+    def _restore(self, payload: Mapping[str, Any]) -> None:
+        self.actor.load_state_dict(payload["actor"])
+        self.critic.load_state_dict(payload["critic"])
+        self.curriculum.load_state_dict(payload["curriculum"])
+        self.ppo.apply_settings(self.curriculum.algo_settings(self.base_algo))
+        self.ppo.load_state_dict(payload["optimizer"])
+        self.reward_scaler.load_state_dict(payload["reward_scaler"])
+        self.counters = Counters(**payload["counters"])
+        set_rng_state(payload["rng"])
+
+    # ----------------------------------------------------------- TransitionTarget
+    def set_env_params(self, params: Any, version: int) -> None:
+        assert self._collector is not None
+        self._collector.set_params(params, version)
+
+    def apply_algo_settings(self, settings: Mapping[str, Any]) -> None:
+        self._check_batch_shapes(settings)
+        self.ppo.apply_settings(settings)
+
+    def reset_optimizer(self) -> None:
+        self.ppo.reset_optimizer()
+
+    def reset_normalizer(self) -> None:
+        self.obs_norm.reset_statistics()
+        self.reward_scaler.reset_statistics()
+        if self._collector is not None:
+            self._collector.sync_policy()
+
+    def log_event(self, kind: str, **fields: Any) -> None:
+        self.run.event(kind, **fields)
+
+    def save_checkpoint(self, reason: str) -> None:
+        path = self._write_checkpoint()
+        self._transition_ckpts.add(path)
+        self.run.event("checkpoint", path=str(path), reason=reason)
+
+    # ------------------------------------------------------------------ checkpoints
+    def _write_checkpoint(self) -> Path:
+        payload = {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "optimizer": self.ppo.state_dict(),
+            "reward_scaler": self.reward_scaler.state_dict(),
+            "curriculum": self.curriculum.state_dict(),
+            "counters": dict(self.counters.__dict__),
+            "rng": rng_state(),
+            "config": OmegaConf.to_container(self.cfg, resolve=True),
+            "task": {"name": self.plugin.name, "obs_dim": self.actor.trunk.lstm.input_size},
+        }
+        path = save_checkpoint(checkpoint_path(self.run.checkpoints, self.counters.frames), payload)
+        self.counters.last_ckpt_frame = self.counters.frames
+        prune_checkpoints(
+            self.run.checkpoints, int(self.cfg.checkpoint.keep_last), self._transition_ckpts | {path}
+        )
+        return path
+
+    # -------------------------------------------------------------------- the loop
+    def run_training(self) -> TrainResult:
+        cfg = self.cfg
+        resumed = self.resume_payload is not None
+        config_file = (
+            self.run.root / f"config.resumed_{self.counters.frames}.yaml" if resumed else self.run.config
+        )
+        config_file.write_text(OmegaConf.to_yaml(cfg, resolve=True))
+        if resumed:
+            _discard_metrics_after(self.run.metrics, self.counters.frames)
+        stage = self.curriculum.stage
+        # A resumed run restarts its episodes: the env seed depends on where it resumes, so a
+        # resumed run is reproducible from its checkpoint.
+        env_seed = int(cfg.seed) + 7919 * self.counters.iterations
+        self._collector = ExperienceCollector(
+            EnvFactory(self.plugin.name, stage.params, self.env_config),
+            CollectorPolicy(self.actor, self.critic),
+            num_envs=int(cfg.collector.num_envs),
+            workers=int(cfg.collector.workers),
+            rollout_length=int(cfg.collector.rollout_length),
+            seed=env_seed,
+            recurrent_state=recurrent_state_spec(self.actor, self.critic),
+            params_version=self.curriculum.index,
+        )
+        self.run.event(
+            "resume" if resumed else "start",
+            frames=self.counters.frames,
+            stage=self.curriculum.index,
+            task=self.plugin.name,
+        )
+        self.run.write_timeline(self.curriculum.timeline)
+        # Bring the envs and PPO to the current stage (no checkpoint for the run's own start).
+        StageTransition(checkpoint=False).apply(
+            self.curriculum, self, self.base_algo, self.counters.frames,
+            "resume" if resumed else "run start",
+        )
+        progress = _progress(cfg, self.counters.frames)
+        finished = False
+        try:
+            while self.counters.frames < int(cfg.total_frames) and not finished:
+                finished = self._iteration(progress)
+            self._final_eval_if_needed()
+            self._write_checkpoint()
+            self.run.event("end", frames=self.counters.frames, stage=self.curriculum.index,
+                           curriculum_mastered=self.curriculum.mastered_last)
+        except (TrainingDivergedError, EnvWorkerError) as exc:
+            self.run.event("fault", kind=type(exc).__name__, message=str(exc),
+                           frames=self.counters.frames)
+            last = sorted(self.run.checkpoints.glob("ckpt_*.pt"))
+            hint = f"; the last good checkpoint is {last[-1]}" if last else ""
+            raise type(exc)(f"{exc} (at {self.counters.frames} frames){hint}") from exc
+        finally:
+            progress.close()
+            self._shutdown()
+        return TrainResult(
+            self.run.root,
+            self.counters.frames,
+            self.curriculum.index,
+            self.curriculum.stage.name,
+            self.curriculum.mastered_last,
+            self.last_metrics,
+        )
+
+    def _iteration(self, progress: Any) -> bool:
+        cfg, c = self.cfg, self.counters
+        t0 = time.perf_counter()
+        batch = self._collect(int(self.ppo.settings["steps_per_env"]))
+        t_collect = time.perf_counter() - t0
+        obs = batch.get("observation")
+        if not torch.isfinite(obs).all() or not torch.isfinite(batch.get(("next", "observation"))).all():
+            raise TrainingDivergedError("non-finite observation from the env")
+        frames = batch.numel()
+        version = batch.get("params_version")
+        c.frames += frames
+        c.frames_in_stage += int((version == self.curriculum.index).sum())
+        c.iterations += 1
+        metrics = self._episode_stats(batch)
+        reward = batch.get(("next", "reward"))
+        if bool(cfg.algo.normalize_rewards):
+            done = batch.get(("next", "done")).squeeze(-1)
+            scaled = self.reward_scaler.scale_batch(reward.squeeze(-1), done).unsqueeze(-1)
+            batch.set(("next", "reward"), scaled)
+        t1 = time.perf_counter()
+        self.ppo.compute_advantages(batch)
+        metrics.update(self.ppo.update(batch))
+        if bool(cfg.algo.normalize_observations):
+            self.obs_norm.update(obs)
+        self._collector.sync_policy()
+        t_update = time.perf_counter() - t1
+        metrics.update(
+            {
+                "train/reward_raw_mean": float(reward.mean()),
+                "time/collect_fps": frames / max(t_collect, 1e-9),
+                "time/update_fps": frames / max(t_update, 1e-9),
+                "time/fps": frames / max(t_collect + t_update, 1e-9),
+                "curriculum/stage": float(self.curriculum.index),
+                "curriculum/frames_in_stage": float(c.frames_in_stage),
+            }
+        )
+        finished = False
+        every = int(cfg.eval.every_frames)
+        if every > 0 and c.frames - c.last_eval_frame >= every:
+            finished = self._evaluate_and_observe(metrics)
+        self.logger.log(metrics, c.frames)
+        if c.frames - c.last_ckpt_frame >= int(cfg.checkpoint.every_frames):
+            self._write_checkpoint()
+            self._plot()
+        progress.update(frames)
+        progress.set_postfix_str(self._postfix(), refresh=False)
+        return finished
+
+    def _collect(self, steps_per_env: int) -> Any:
+        rollout = int(self.cfg.collector.rollout_length)
+        parts = [self._collector.next_batch() for _ in range(steps_per_env // rollout)]
+        return parts[0] if len(parts) == 1 else torch.cat(parts, dim=1)
+
+    def _episode_stats(self, batch: Any) -> dict[str, float]:
+        done = batch.get(("next", "done")).squeeze(-1)
+        # Only episodes run under the current stage's params count for its statistics.
+        current = batch.get(("next", "params_version")) == self.curriculum.index
+        sel = done & current
+        n = int(sel.sum())
+        out = {"train/episodes": float(n)}
+        if n == 0:
+            return out
+        episode = batch.get(("next", "episode"))
+        for key in (EPISODE_RETURN, EPISODE_LENGTH, *self.plugin_metric_names()):
+            out[f"train/{key}"] = float(episode.get(key)[sel].mean())
+        out["train/unstable_episodes"] = float(episode.get(UNSTABLE)[done].sum())
+        return out
+
+    def plugin_metric_names(self) -> tuple[str, ...]:
+        return tuple(m.name for m in self.plugin.metrics)
+
+    def _evaluate_and_observe(self, metrics: dict[str, float]) -> bool:
+        cfg, c = self.cfg, self.counters
+        c.last_eval_frame = c.frames
+        params = [self.curriculum.stage.params]
+        final_params = self.curriculum.stages[-1].params
+        with_final = bool(cfg.eval.final_task) and not self.curriculum.is_last
+        if with_final:
+            params.append(final_params)
+        if self._eval_env is None:
+            self._eval_env = self.plugin.make_env(
+                int(cfg.eval.num_envs), params[0], self.env_config, int(cfg.eval.seed)
+            )
+        results = evaluate(
+            None, self.actor, params, int(cfg.eval.episodes), int(cfg.eval.num_envs),
+            int(cfg.eval.seed), self.plugin.condition_names, env=self._eval_env,
+        )
+        eval_metrics = results[0].summary("eval/")
+        if with_final:
+            eval_metrics.update(results[1].summary("eval/final/"))
+        elif cfg.eval.final_task:  # on the last stage the current stage is the final task
+            eval_metrics.update(results[0].summary("eval/final/"))
+        metrics.update(eval_metrics)
+        self.last_metrics = eval_metrics
+        decision = self.curriculum.observe(
+            {**metrics, **eval_metrics}, c.frames_in_stage, c.frames
+        )
+        metrics["curriculum/promoted"] = float(decision.promoted)
+        if decision.promoted:
+            c.frames_in_stage = 0
+            self.run.event(
+                "stage_end", stage=decision.from_stage, frames=c.frames,
+                reason=decision.decision.reason, metric=decision.decision.metric,
+                value=decision.decision.value,
+            )
+            self.transition.apply(
+                self.curriculum, self, self.base_algo, c.frames, decision.decision.reason
+            )
+            metrics["curriculum/stage"] = float(self.curriculum.index)
+        elif decision.decision.promote:  # the last stage was mastered
+            self.run.event("curriculum_mastered", frames=c.frames, reason=decision.decision.reason)
+        self.run.write_timeline(self.curriculum.timeline)
+        self._plot()
+        return decision.finished
+
+    def _final_eval_if_needed(self) -> None:
+        if int(self.cfg.eval.every_frames) > 0 and self.counters.last_eval_frame < self.counters.frames:
+            metrics: dict[str, float] = {}
+            self._evaluate_and_observe(metrics)
+            self.logger.log(metrics, self.counters.frames)
+
+    def _plot(self) -> None:
+        if self.cfg.logger.plot:
+            plot_learning_curve(self.run.root, self.plugin.primary_metric, self.run.figure)
+
+    def _postfix(self) -> str:
+        key = f"eval/{self.plugin.primary_metric}"
+        value = self.last_metrics.get(key, math.nan)
+        return f"stage {self.curriculum.index} {self.curriculum.stage.name} | {key} {value:.3f}"
+
+    def _shutdown(self) -> None:
+        if self._collector is not None:
+            self._collector.shutdown()
+        if self._eval_env is not None:
+            self._eval_env.close()
+        self.logger.close()
+        if self.cfg.logger.plot and self.run.metrics.exists():
+            try:
+                self._plot()
+            except Exception as exc:  # a figure must never cost the run's results
+                self.run.event("plot_failed", message=str(exc))
+
+
+def _progress(cfg: Any, initial: int) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(
+        total=int(cfg.total_frames), initial=initial, unit="frames", unit_scale=True,
+        disable=not cfg.logger.progress, dynamic_ncols=True, smoothing=0.1,
+    )
+
+
+def _discard_metrics_after(path: Path, frames: int) -> None:
+    """On resume, move metric rows past the checkpoint to ``metrics.discarded.csv``.
+
+    Those frames are collected again; keeping both would double-count them in plots.
+    """
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    if not lines:
+        return
+    header, keep, drop = lines[0], [lines[0]], []
+    for line in lines[1:]:
+        (keep if int(line.split(",", 1)[0]) <= frames else drop).append(line)
+    if drop:
+        discarded = path.with_name("metrics.discarded.csv")
+        new = not discarded.exists()
+        with open(discarded, "a") as f:
+            if new:
+                f.write(header)
+            f.writelines(drop)
+        tmp = path.with_suffix(".csv.tmp")
+        tmp.write_text("".join(keep))
+        tmp.replace(path)
+
+
+def train(cfg: DictConfig, run_dir: str | Path) -> TrainResult:
+    """Train ``cfg`` in ``run_dir`` (resuming from ``cfg.resume`` if set)."""
+    return Trainer(cfg, run_dir).run_training()

@@ -1,0 +1,1 @@
+"""Example third-party task plugin for curriculum-rl (installed on its own, found by entry point)."""

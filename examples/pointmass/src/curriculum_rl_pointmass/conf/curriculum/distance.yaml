@@ -1,0 +1,2 @@
+# The point mass's distance curriculum.
+name: distance

@@ -1,0 +1,45 @@
+"""The point mass's curricula: the target moves farther away stage by stage."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from curriculum_rl import PromotionDefaults, Stage, single_stage, stages_from_entries
+from curriculum_rl_pointmass.env import PointMassParams
+
+
+def distance(
+    distances: Sequence[float] = (0.25, 0.5, 1.0),
+    threshold: float = 0.6,
+    final_threshold: float = 0.55,
+    window: int = 2,
+    min_frames: int = 0,
+    max_frames: int | None = None,
+) -> list[Stage]:
+    """One stage per target distance; promote on the eval solved fraction.
+
+    Args:
+        distances: target distance of each stage (m); the last is the task itself.
+        threshold: solved fraction (mean of ``window`` evaluations) that promotes a stage.
+        final_threshold: the same for the last stage (farther targets leave fewer steps to hold).
+        window: evaluations averaged.
+        min_frames: frames a stage trains before it can be promoted.
+        max_frames: frame budget after which a stage is promoted anyway (``None``: no limit).
+    """
+    promotion = PromotionDefaults(
+        "eval/solved_fraction", threshold, window, min_frames, max_frames
+    )
+    entries = [
+        {
+            "name": f"distance_{d:g}",
+            "params": {"target_distance": float(d)},
+            **({"promote": {"threshold": final_threshold}} if i == len(distances) - 1 else {}),
+        }
+        for i, d in enumerate(distances)
+    ]
+    return stages_from_entries(entries, PointMassParams(), promotion)
+
+
+def none(distance: float = 1.0) -> list[Stage]:
+    """No curriculum: the far target from the start."""
+    return single_stage("final", PointMassParams(target_distance=distance))
