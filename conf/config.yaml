@@ -15,6 +15,9 @@ defaults:
 hydra:
   job:
     chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [logger.progress, logger.plot, run_dir]
   run:
     dir: runs/${task.name}/${curriculum.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,7 +18,7 @@ from curriculum_rl.curriculum.curriculum import Curriculum
 from curriculum_rl.curriculum.generators import PromotionDefaults, stages_from_entries
 from curriculum_rl.curriculum.stage import Stage
 from curriculum_rl.envs.batched import BatchedEnv
-from curriculum_rl.registry import TaskPlugin, load_task
+from curriculum_rl.registry import TaskPlugin
 
 
 class ConfigError(ValueError):
@@ -123,15 +123,15 @@ def resolve_variant(plugin: TaskPlugin, curriculum: Curriculum, on: str) -> tupl
 
 @dataclass(frozen=True)
 class EnvFactory:
-    """Picklable ``(num_envs, seed) -> BatchedEnv`` for a task, params and env config.
+    """Picklable ``(num_envs, seed) -> BatchedEnv`` for a task's env factory, params and config.
 
-    Worker processes rebuild the plugin from its name, so nothing unpicklable crosses.
+    ``make_env`` is the plugin's module-level factory, pickled by reference, so worker processes
+    import only that task's module.
     """
 
-    task: str
+    make_env: Callable[..., BatchedEnv]
     params: Any
     env_config: Any
 
     def __call__(self, num_envs: int, seed: int) -> BatchedEnv:
-        plugin = load_task(self.task)
-        return plugin.make_env(num_envs, self.params, self.env_config, seed)
+        return self.make_env(num_envs, self.params, self.env_config, seed)

@@ -68,6 +68,22 @@ def check_override_keys(overrides: list[str]) -> None:
             cls = _nested_schema(cls, part)
 
 
+def open_subtrees(overrides: list[str]) -> list[str]:
+    """Let ``task.env.*`` and ``curriculum.params.*`` set keys the presets do not list.
+
+    Those subtrees are typed by the task plugin, not by the core schema; their keys are
+    checked against the plugin's own types when the run is built (naming the valid keys), so
+    the command line needs no ``+``/``++`` prefixes for them.
+    """
+    out = []
+    for item in overrides:
+        key = item.split("=", 1)[0]
+        if "=" in item and key.startswith(("task.env.", "curriculum.params.")):
+            item = "++" + item
+        out.append(item)
+    return out
+
+
 def print_tasks() -> None:
     """Print the installed tasks with their curricula."""
     for name in list_tasks():
@@ -131,7 +147,7 @@ def main(argv: list[str] | None = None) -> None:
             print(f"curriculum-rl: training stopped: {exc}", file=sys.stderr)
             raise SystemExit(1) from None
 
-    sys.argv = [sys.argv[0], *argv]
+    sys.argv = [sys.argv[0], *open_subtrees(argv)]
     _entry()
 
 

@@ -167,8 +167,6 @@ def load_task(name: str) -> TaskPlugin:
             f"task plugin {name!r} (entry point '{ep.value}' in group '{ENTRY_POINT_GROUP}') "
             f"failed to load: {type(exc).__name__}: {exc}"
         ) from exc
-    if callable(plugin) and not isinstance(plugin, TaskPlugin):
-        plugin = plugin()
     if not isinstance(plugin, TaskPlugin):
         raise BrokenPluginError(
             f"task plugin {name!r} (entry point '{ep.value}') is a {type(plugin).__name__}, "

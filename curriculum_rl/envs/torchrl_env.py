@@ -13,7 +13,10 @@ transforms sit on the hot path:
 
 from __future__ import annotations
 
+import os
+import traceback
 from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,6 +37,8 @@ class TorchRLBatchedEnv(EnvBase):
         recurrent_state: name -> per-env shape of recurrent-state entries to zero at resets.
         seed: seed of the wrapped env.
         params_version: version tag of the params ``make_env`` built the env with.
+        fault_dir: where an exception raised by the env is written (with its traceback) before
+            it propagates, so a parent process can report a dead worker's cause.
     """
 
     def __init__(
@@ -42,7 +47,9 @@ class TorchRLBatchedEnv(EnvBase):
         recurrent_state: Mapping[str, Sequence[int]] | None = None,
         seed: int | None = None,
         params_version: int = 0,
+        fault_dir: str | Path | None = None,
     ) -> None:
+        self._fault_dir = Path(fault_dir) if fault_dir is not None else None
         env = make_env()
         n = env.num_envs
         super().__init__(batch_size=torch.Size([n]), device="cpu")
@@ -92,7 +99,11 @@ class TorchRLBatchedEnv(EnvBase):
             mask = np.ones(n, dtype=bool)
         else:
             mask = mask_t.reshape(n).numpy()
-        obs = self.batched.reset(None if mask.all() else mask)
+        try:
+            obs = self.batched.reset(None if mask.all() else mask)
+        except Exception as exc:
+            self._record_fault(exc)
+            raise
         mask_torch = torch.from_numpy(mask)
         self._env_version[mask_torch] = self._version
         out = {
@@ -107,9 +118,20 @@ class TorchRLBatchedEnv(EnvBase):
         out.update({k: torch.zeros(n, *shape) for k, shape in self._recurrent.items()})
         return TensorDict(out, batch_size=self.batch_size)
 
+    def _record_fault(self, exc: BaseException) -> None:
+        if self._fault_dir is None:
+            return
+        self._fault_dir.mkdir(parents=True, exist_ok=True)
+        text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        (self._fault_dir / f"env_pid{os.getpid()}.txt").write_text(text)
+
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action").detach().numpy()
-        result = self.batched.step(action)
+        try:
+            result = self.batched.step(action)
+        except Exception as exc:
+            self._record_fault(exc)
+            raise
         n = self.batch_size[0]
         terminated = torch.from_numpy(np.asarray(result.terminated, dtype=bool)).view(n, 1)
         truncated = torch.from_numpy(np.asarray(result.truncated, dtype=bool)).view(n, 1)

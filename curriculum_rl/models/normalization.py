@@ -27,13 +27,16 @@ class RunningMeanStd(nn.Module):
         self.register_buffer("var", torch.ones(shape, dtype=torch.float64))
         # Starts at eps as VecNormalize does, so the first update is (almost) a plain assignment.
         self.register_buffer("count", torch.tensor(1e-4, dtype=torch.float64))
+        # float32 shift and scale used on the hot path. They are buffers, not cached attributes,
+        # so weight syncs to collector workers and state_dict loads carry them too.
+        self.register_buffer("shift", torch.zeros(shape, dtype=torch.float32))
+        self.register_buffer("scale", torch.ones(shape, dtype=torch.float32))
         self.clip, self.eps = float(clip), float(eps)
         self._refresh()
 
     def _refresh(self) -> None:
-        # float32 copies used on the hot path; recomputed whenever the statistics change.
-        self._mean32 = self.mean.float()
-        self._inv_std32 = (self.var + self.eps).rsqrt().float()
+        self.shift.copy_(self.mean)
+        self.scale.copy_((self.var + self.eps).rsqrt())
 
     @torch.no_grad()
     def update(self, x: torch.Tensor) -> None:
@@ -53,17 +56,13 @@ class RunningMeanStd(nn.Module):
 
     def normalize(self, x: torch.Tensor) -> torch.Tensor:
         """Normalise ``x`` with the current statistics."""
-        return ((x - self._mean32) * self._inv_std32).clamp(-self.clip, self.clip)
+        return ((x - self.shift) * self.scale).clamp(-self.clip, self.clip)
 
     def reset_statistics(self) -> None:
         """Forget everything (a stage transition configured to reset the normaliser)."""
         self.mean.zero_()
         self.var.fill_(1.0)
         self.count.fill_(1e-4)
-        self._refresh()
-
-    def _load_from_state_dict(self, *args, **kwargs) -> None:  # type: ignore[override]
-        super()._load_from_state_dict(*args, **kwargs)
         self._refresh()
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -33,6 +34,7 @@ def _worker_env(
     seed: int,
     recurrent_state: dict[str, tuple[int, ...]],
     params_version: int,
+    fault_dir: Path | None = None,
 ) -> TorchRLBatchedEnv:
     # Runs inside each worker process: one torch thread per worker (2-core machines thrash).
     torch.set_num_threads(1)
@@ -40,6 +42,7 @@ def _worker_env(
         functools.partial(make_batched, num_envs, seed),
         recurrent_state,
         params_version=params_version,
+        fault_dir=fault_dir,
     )
 
 
@@ -55,6 +58,7 @@ class ExperienceCollector:
         seed: base seed (worker ``i`` gets ``seed + 1000 * i``).
         recurrent_state: recurrent-state entries the envs zero at resets.
         params_version: version tag of the params ``make_batched`` builds envs with.
+        fault_dir: where env workers write the traceback of an exception before they die.
     """
 
     def __init__(
@@ -67,7 +71,9 @@ class ExperienceCollector:
         seed: int,
         recurrent_state: dict[str, tuple[int, ...]],
         params_version: int = 0,
+        fault_dir: Path | None = None,
     ) -> None:
+        self.fault_dir = fault_dir
         if workers < 1 or num_envs % workers:
             raise ValueError(
                 f"collector.num_envs={num_envs} must be a positive multiple of "
@@ -76,7 +82,9 @@ class ExperienceCollector:
         self.workers = workers
         frames = num_envs * rollout_length
         if workers == 1:
-            env = _worker_env(make_batched, num_envs, seed, recurrent_state, params_version)
+            env = _worker_env(
+                make_batched, num_envs, seed, recurrent_state, params_version, fault_dir
+            )
             self._collector = Collector(
                 env,
                 policy,
@@ -96,6 +104,7 @@ class ExperienceCollector:
                     seed + 1000 * i,
                     recurrent_state,
                     params_version,
+                    fault_dir,
                 )
                 for i in range(workers)
             ]
@@ -106,6 +115,7 @@ class ExperienceCollector:
                 total_frames=-1,
                 cat_results=0,
                 trust_policy=True,
+                use_buffers=True,
             )
             self._env = None
         self._iter: Iterator[TensorDictBase] | None = None
@@ -133,7 +143,18 @@ class ExperienceCollector:
         except Exception as exc:
             if self._env is not None:
                 raise  # in-process errors keep their own type and traceback
-            raise EnvWorkerError(f"env worker failed: {type(exc).__name__}: {exc}") from exc
+            raise EnvWorkerError(self._describe_failure(exc)) from exc
+
+    def _describe_failure(self, exc: Exception) -> str:
+        """The worker's own exception if it wrote one, else what the collector saw."""
+        reports = sorted(self.fault_dir.glob("env_pid*.txt")) if self.fault_dir else []
+        if reports:
+            last_line = reports[-1].read_text().strip().splitlines()[-1]
+            return f"env worker died: {last_line} (traceback in {reports[-1]})"
+        return (
+            f"env worker died without reporting an exception ({type(exc).__name__}: {exc}); "
+            "a signal (out of memory, a crash inside the simulator) is the likely cause"
+        )
 
     def sync_policy(self) -> None:
         """Push the learner's current weights and normaliser statistics to the workers."""

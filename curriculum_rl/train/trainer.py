@@ -247,7 +247,7 @@ class Trainer:
         # resumed run is reproducible from its checkpoint.
         env_seed = int(cfg.seed) + 7919 * self.counters.iterations
         self._collector = ExperienceCollector(
-            EnvFactory(self.plugin.name, stage.params, self.env_config),
+            EnvFactory(self.plugin.make_env, stage.params, self.env_config),
             CollectorPolicy(self.actor, self.critic),
             num_envs=int(cfg.collector.num_envs),
             workers=int(cfg.collector.workers),
@@ -255,6 +255,7 @@ class Trainer:
             seed=env_seed,
             recurrent_state=recurrent_state_spec(self.actor, self.critic),
             params_version=self.curriculum.index,
+            fault_dir=self.run.root / "faults",
         )
         self.run.event(
             "resume" if resumed else "start",
@@ -278,7 +279,7 @@ class Trainer:
             self.run.event("end", frames=self.counters.frames, stage=self.curriculum.index,
                            curriculum_mastered=self.curriculum.mastered_last)
         except (TrainingDivergedError, EnvWorkerError) as exc:
-            self.run.event("fault", kind=type(exc).__name__, message=str(exc),
+            self.run.event("fault", error=type(exc).__name__, message=str(exc),
                            frames=self.counters.frames)
             last = sorted(self.run.checkpoints.glob("ckpt_*.pt"))
             hint = f"; the last good checkpoint is {last[-1]}" if last else ""
@@ -404,6 +405,7 @@ class Trainer:
                 self.curriculum, self, self.base_algo, c.frames, decision.decision.reason
             )
             metrics["curriculum/stage"] = float(self.curriculum.index)
+            metrics["curriculum/frames_in_stage"] = 0.0
         elif decision.decision.promote:  # the last stage was mastered
             self.run.event("curriculum_mastered", frames=c.frames, reason=decision.decision.reason)
         self.run.write_timeline(self.curriculum.timeline)

@@ -40,6 +40,25 @@ def distance(
     return stages_from_entries(entries, PointMassParams(), promotion)
 
 
+def budget(
+    distances: Sequence[float] = (0.25, 0.5, 1.0), frames_per_stage: int = 16_000
+) -> list[Stage]:
+    """A fixed schedule: each distance for ``frames_per_stage`` frames, whatever the policy does.
+
+    Frame-budget promotion makes the stage sequence deterministic in frames, which is what
+    resume tests and time-boxed comparisons need.
+    """
+    entries = [
+        {
+            "name": f"distance_{d:g}",
+            "params": {"target_distance": float(d)},
+            "promote": {"frame_budget": {"frames": int(frames_per_stage)}},
+        }
+        for d in distances
+    ]
+    return stages_from_entries(entries, PointMassParams(), PromotionDefaults())
+
+
 def none(distance: float = 1.0) -> list[Stage]:
     """No curriculum: the far target from the start."""
     return single_stage("final", PointMassParams(target_distance=distance))

@@ -19,7 +19,11 @@ PLUGIN = TaskPlugin(
         MetricSpec("final_distance", "distance to the target at the episode's end (m)", False),
     ),
     primary_metric="solved_fraction",
-    curricula={"distance": curricula.distance, "none": curricula.none},
+    curricula={
+        "distance": curricula.distance,
+        "budget": curricula.budget,
+        "none": curricula.none,
+    },
     default_curriculum="distance",
     variants={"far": PointMassParams(target_distance=1.0)},
     config_dir=Path(__file__).parent / "conf",

@@ -1,0 +1,2 @@
+# A fixed schedule: each stage for a frame budget (deterministic in frames).
+name: budget

@@ -1,0 +1,86 @@
+"""Hydra configs: every task × curriculum composes and shows its stages; bad input fails early."""
+
+from __future__ import annotations
+
+import pytest
+
+from curriculum_rl import list_tasks, load_task
+from curriculum_rl.build import ConfigError, build_curriculum, resolve_env_config
+from curriculum_rl.cli import check_override_keys
+from curriculum_rl.commands import show
+from tests.helpers import compose, require_pointmass
+
+
+def _pairs():
+    pairs = []
+    for name in list_tasks():
+        try:
+            pairs += [(name, c) for c in load_task(name).curriculum_names]
+        except Exception:  # reported by the test itself instead of breaking collection
+            pairs.append((name, "default"))
+    return pairs
+
+
+@pytest.mark.parametrize(("task", "curriculum"), _pairs())
+def test_every_task_and_curriculum_composes_and_prints_its_stage_table(task, curriculum, capsys):
+    cfg = compose([f"task={task}", f"curriculum={curriculum}"])
+    assert cfg.task.name == task
+    table = show(cfg)
+    plugin = load_task(task)
+    stages = build_curriculum(plugin, cfg.curriculum).stages
+    assert all(stage.name in table for stage in stages)
+    assert capsys.readouterr().out.strip().endswith(table.strip().splitlines()[-1].strip())
+
+
+def test_defaults_follow_table_2_first_column():
+    require_pointmass()
+    from curriculum_rl.config.schema import AlgoConfig, CollectorConfig
+
+    a, c = AlgoConfig(), CollectorConfig()
+    assert (a.gamma, a.gae_lambda, a.clip_epsilon, a.entropy_coeff) == (0.99, 0.9, 0.3, 3.62109e-6)
+    assert (a.lr, a.minibatch_size, a.epochs, a.log_std_init) == (2.55673e-5, 32, 10, -2.0)
+    assert c.num_envs * a.steps_per_env == 2048
+    assert (a.lstm_hidden, list(a.mlp_hidden)) == (256, [256, 256])
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("algo.lrr=1", "unknown config key 'algo.lrr' \\(did you mean lr\\?\\); keys of algo: lr,"),
+        ("colector.num_envs=2", "unknown config key 'colector.num_envs'.*keys of the top level"),
+        ("eval.episode=3", "did you mean episodes"),
+    ],
+)
+def test_unknown_override_keys_fail_naming_the_valid_keys(override, message):
+    with pytest.raises(ConfigError, match=message):
+        check_override_keys([override])
+
+
+def test_task_specific_subtrees_and_group_choices_are_left_to_later_checks():
+    check_override_keys(["task=x", "curriculum=y", "task.env.anything=1",
+                         "curriculum.params.threshold=0.5", "hydra.run.dir=/tmp/x", "seed=3"])
+
+
+def test_plugin_level_values_are_checked_with_their_choices():
+    require_pointmass()
+    plugin = load_task("pointmass")
+    with pytest.raises(ConfigError, match="task.env keys: \\['episode_steps'"):
+        resolve_env_config(plugin, {"episode_step": 3})
+    with pytest.raises(ConfigError, match="no curriculum 'sds'; curriculum choices: default, "):
+        build_curriculum(plugin, {"name": "sds"})
+    with pytest.raises(ConfigError, match="no parameter\\(s\\) \\['treshold'\\].*accepts"):
+        build_curriculum(plugin, {"name": "distance", "params": {"treshold": 0.2}})
+    cur = build_curriculum(plugin, {"name": "distance", "params": {"distances": [0.1, 2.0]}})
+    assert [s.params.target_distance for s in cur.stages] == [0.1, 2.0]
+
+
+def test_explicit_stage_lists_replace_the_generator():
+    require_pointmass()
+    cfg = compose([
+        "task=pointmass",
+        "+curriculum.stages=[{name: near, params: {target_distance: 0.1}},"
+        "{name: far, params: {target_distance: 3.0}, promote: {threshold: 0.3}}]",
+    ])
+    cur = build_curriculum(load_task("pointmass"), cfg.curriculum)
+    assert [s.name for s in cur.stages] == ["near", "far"]
+    assert "0.3" in cur.stages[1].criterion.describe()

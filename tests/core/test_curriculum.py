@@ -1,0 +1,194 @@
+"""Curriculum cursor, timeline, algorithm overrides, state round trips; stage transitions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pytest
+
+from curriculum_rl import (
+    Curriculum,
+    FrameBudget,
+    MetricThreshold,
+    PromotionDefaults,
+    Stage,
+    StageTransition,
+    format_stage_table,
+    sds_shape,
+    single_stage,
+    stages_from_entries,
+)
+
+M = "eval/solved_fraction"
+
+
+@dataclass(frozen=True)
+class Params:
+    distance: float = 1.0
+    speed: float = 0.0
+    random_phase: bool = True
+    noise: float = 0.0
+    ranges: tuple = (1.0, 1.0)
+
+
+def three_stages() -> list[Stage]:
+    return [
+        Stage("a", Params(0.1), MetricThreshold(M, 0.5, window=2)),
+        Stage("b", Params(0.5), MetricThreshold(M, 0.5), algo={"lr": 1e-4}),
+        Stage("c", Params(1.0), MetricThreshold(M, 0.7), algo={"clip_epsilon": 0.2}),
+    ]
+
+
+def test_observe_promotes_records_the_timeline_and_resets_the_next_criterion():
+    cur = Curriculum(three_stages())
+    assert not cur.observe({M: 0.9}, 100, 100).promoted  # window of 2 not full
+    d = cur.observe({M: 0.9}, 200, 200)
+    assert d.promoted and (d.from_stage, d.to_stage) == (0, 1) and cur.stage.name == "b"
+    first = cur.timeline[0]
+    assert (first.start_frame, first.end_frame, first.metric) == (0, 200, M)
+    assert first.value == pytest.approx(0.9)
+    assert cur.timeline[1].start_frame == 200 and cur.timeline[1].end_frame is None
+
+
+def test_after_last_stop_finishes_and_continue_keeps_training():
+    for after_last, finished in (("stop", True), ("continue", False)):
+        cur = Curriculum(three_stages()[2:], after_last=after_last)
+        d = cur.observe({M: 0.8}, 10, 10)
+        assert d.finished is finished and not d.promoted and cur.mastered_last
+        assert not cur.observe({M: 0.8}, 20, 20).finished  # later evaluations change nothing
+
+
+def test_algo_overrides_accumulate_over_stages():
+    cur = Curriculum(three_stages())
+    base = {"lr": 3e-5, "clip_epsilon": 0.3, "epochs": 10}
+    assert cur.algo_settings(base) == base
+    cur.index = 2
+    assert cur.algo_settings(base) == {"lr": 1e-4, "clip_epsilon": 0.2, "epochs": 10}
+
+
+def test_state_dict_round_trip_and_mismatched_stages():
+    cur = Curriculum(three_stages())
+    cur.observe({M: 0.9}, 1, 1)
+    cur.observe({M: 0.9}, 2, 2)
+    cur.observe({M: 0.1}, 3, 3)
+    restored = Curriculum(three_stages())
+    restored.load_state_dict(cur.state_dict())
+    assert restored.index == 1 and restored.timeline == cur.timeline
+    assert restored.stage.criterion.state_dict() == cur.stage.criterion.state_dict()
+    with pytest.raises(ValueError, match="different stages"):
+        Curriculum(three_stages()[:2]).load_state_dict(cur.state_dict())
+
+
+def test_bad_curricula_fail_clearly():
+    with pytest.raises(ValueError, match="at least one stage"):
+        Curriculum([])
+    with pytest.raises(ValueError, match="repeated: \\['a'\\]"):
+        Curriculum([Stage("a", Params(), FrameBudget(1)), Stage("a", Params(), FrameBudget(1))])
+    with pytest.raises(ValueError, match="unknown algorithm override"):
+        Stage("a", Params(), FrameBudget(1), algo={"learning_rate": 1})
+
+
+class FakeTarget:
+    def __init__(self):
+        self.calls = []
+
+    def set_env_params(self, params, version):
+        self.calls.append(("params", params, version))
+
+    def apply_algo_settings(self, settings):
+        self.calls.append(("algo", dict(settings)))
+
+    def reset_optimizer(self):
+        self.calls.append(("reset_optimizer",))
+
+    def reset_normalizer(self):
+        self.calls.append(("reset_normalizer",))
+
+    def log_event(self, kind, **fields):
+        self.calls.append(("event", kind, fields))
+
+    def save_checkpoint(self, reason):
+        self.calls.append(("checkpoint", reason))
+
+
+def test_transition_sends_params_applies_overrides_and_checkpoints():
+    stages = three_stages()
+    stages[2].transition = {"reset_optimizer": True}
+    cur = Curriculum(stages)
+    target = FakeTarget()
+    transition = StageTransition(reset_normalizer=False)
+    cur.index = 1
+    transition.apply(cur, target, {"lr": 3e-5, "clip_epsilon": 0.3}, 1000, "promoted")
+    kinds = [c[0] for c in target.calls]
+    assert kinds == ["params", "algo", "event", "checkpoint"]
+    assert target.calls[0][1:] == (Params(0.5), 1)
+    assert target.calls[1][1] == {"lr": 1e-4, "clip_epsilon": 0.3}
+    target.calls.clear()
+    cur.index = 2
+    transition.apply(cur, target, {"lr": 3e-5, "clip_epsilon": 0.3}, 2000, "promoted")
+    assert ("reset_optimizer",) in target.calls and ("reset_normalizer",) not in target.calls
+    event = next(c for c in target.calls if c[0] == "event")
+    assert event[2]["stage"] == 2 and event[2]["reset_optimizer"] is True
+
+
+def test_stages_from_entries_accumulate_params_and_take_criteria():
+    defaults = PromotionDefaults(M, 0.9, window=3, max_frames=1_000)
+    stages = stages_from_entries(
+        [
+            {"name": "s0", "params": {"distance": 0.2}},
+            {"name": "s1", "params": {"speed": 2}, "algo": {"lr": 1e-4}},
+            {"name": "s2", "params": {"ranges": [0.5, 2.0]}, "promote": {"threshold": 0.5}},
+            {"name": "s3", "promote": {"frame_budget": {"frames": 10}}},
+        ],
+        Params(),
+        defaults,
+    )
+    assert stages[1].params == Params(distance=0.2, speed=2.0)
+    assert stages[2].params.ranges == (0.5, 2.0) and stages[2].params.distance == 0.2
+    assert "0.5" in stages[2].criterion.describe() and "1k frames" in stages[2].criterion.describe()
+    assert isinstance(stages[3].criterion, FrameBudget)
+    with pytest.raises(ValueError, match="unknown Params field"):
+        stages_from_entries([{"name": "x", "params": {"distanse": 1}}], Params(), defaults)
+    with pytest.raises(ValueError, match="unknown key"):
+        stages_from_entries([{"name": "x", "parms": {}}], Params(), defaults)
+
+
+class Knobs:
+    def hold(self, p):
+        return Params(p.distance, 0.0, p.random_phase, p.noise)
+
+    def speed(self, p, v):
+        return Params(p.distance, float(v), p.random_phase, p.noise)
+
+    def random_phase(self, p, on):
+        return Params(p.distance, p.speed, on, p.noise)
+
+    def randomise_targets(self, p, level):
+        return Params(float(level), p.speed, p.random_phase, p.noise)
+
+    def randomise_physics(self, p, level):
+        return Params(p.distance, p.speed, p.random_phase, float(level))
+
+    def final(self, p):
+        return Params(1.0, 5.0, False, 1.0)
+
+
+def test_sds_shape_orders_static_then_dynamic_then_randomisation():
+    stages = sds_shape(
+        Knobs(), Params(), PromotionDefaults(M, 0.9),
+        random_phase_speeds=[1, 2], fixed_start_speeds=[3], target_levels=[0.5],
+        physics_levels=[0.5],
+    )
+    names = [s.name for s in stages]
+    assert names == ["hold", "speed_1_random_phase", "speed_2_random_phase",
+                     "speed_3_fixed_start", "targets_0.5", "physics_0.5", "final"]
+    assert stages[0].params.speed == 0 and stages[0].params.random_phase
+    assert stages[3].params == Params(1.0, 3.0, False, 0.0)
+    assert stages[-1].params == Params(1.0, 5.0, False, 1.0)
+    table = format_stage_table(stages)
+    assert "speed_3_fixed_start" in table and "random_phase=False" in table
+
+
+def test_single_stage_is_the_none_ablation():
+    (stage,) = single_stage("final", Params(2.0))
+    assert stage.params.distance == 2.0 and not stage.criterion.update({M: 1.0}, 10**9).promote

@@ -1,0 +1,130 @@
+"""Training mechanics with tiny budgets: promotion, transitions, run directory, resume."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from curriculum_rl.train.checkpoint import list_checkpoints, load_checkpoint
+from curriculum_rl.train.run_dir import load_events, read_metrics, read_timeline
+from curriculum_rl.train.trainer import Trainer, train
+from tests.helpers import TINY, add_test_plugin, compose, require_pointmass
+
+
+@pytest.fixture
+def faulty(monkeypatch):
+    require_pointmass()
+    add_test_plugin(monkeypatch, "faulty", "faulty_task:PLUGIN")
+
+
+def faulty_cfg(*extra):
+    # 50-step episodes and 50-step rollouts of 8 envs: episodes end exactly at batch ends.
+    return compose(["task=pointmass", "task.name=faulty", "curriculum.name=budget",
+                    "task.env.episode_steps=50", *TINY, *extra])
+
+
+def test_budget_promotions_apply_params_and_algo_overrides(faulty, tmp_path):
+    cfg = faulty_cfg("total_frames=4800", "curriculum.params.frames=1600")
+    trainer = Trainer(cfg, tmp_path / "run")
+    trainer.curriculum.stages[2].algo = {"lr": 0.0123, "clip_epsilon": 0.11}
+    result = trainer.run_training()
+    assert result.stage == 2 and result.frames == 4800
+    timeline = read_timeline(tmp_path / "run" / "timeline.csv")
+    # Stage 1 starts at 1600 but its params reach the envs only at their next episode start:
+    # the batch right after the promotion (400 frames) still runs stage-0 episodes and does not
+    # count, so stage 1's 1600-frame budget is spent at 3600, promoted at the eval at 4000.
+    assert [int(r["start_frame"]) for r in timeline] == [0, 1600, 4000]
+    assert "frame budget" in timeline[0]["reason"]
+    env = trainer._collector._env.batched
+    assert env._pending.target_distance == 0.75  # stage 2's params reached the env
+    assert trainer.ppo.optimizer.param_groups[0]["lr"] == 0.0123
+    assert float(trainer.ppo.loss.clip_epsilon) == pytest.approx(0.11)
+    events = load_events(tmp_path / "run" / "events.jsonl")
+    starts = [e for e in events if e["event"] == "stage_start"]
+    assert [e["stage"] for e in starts] == [0, 1, 2] and starts[2]["algo"]["lr"] == 0.0123
+    # each transition wrote a checkpoint that is kept
+    saved = {int(p.stem.split("_")[1]) for p in list_checkpoints(tmp_path / "run" / "checkpoints")}
+    assert {1600, 3200, 4800} <= saved
+
+
+def test_frames_under_an_old_stage_do_not_count_for_the_new_one(faulty, tmp_path):
+    # 25-step rollouts (200 frames): the promotion at 600 frames (step 75) falls in the middle
+    # of the envs' second episodes, which finish under stage 0 during the next rollout.
+    cfg = faulty_cfg("total_frames=1200", "curriculum.params.frames=600",
+                     "collector.rollout_length=25", "algo.steps_per_env=25",
+                     "algo.sequence_length=25", "algo.minibatch_size=200", "eval.every_frames=200")
+    train(cfg, tmp_path / "run")
+    series = dict(read_metrics(tmp_path / "run" / "metrics.csv")["curriculum/frames_in_stage"])
+    assert [series[f] for f in (200, 400, 600)] == [200, 400, 0]  # promoted at 600
+    assert [series[f] for f in (800, 1000, 1200)] == [0, 200, 400]
+
+
+def test_run_directory_holds_config_metrics_timeline_checkpoints_and_figure(tmp_path):
+    require_pointmass()
+    cfg = compose(["task=pointmass", *TINY, "total_frames=2400", "logger.plot=true",
+                   "eval.final_task=true"])
+    result = train(cfg, tmp_path / "run")
+    run = tmp_path / "run"
+    for name in ("config.yaml", "metrics.csv", "timeline.csv", "events.jsonl",
+                 "learning_curve.png"):
+        assert (run / name).is_file(), name
+    metrics = read_metrics(run / "metrics.csv")
+    prefixes = {k.split("/")[0] for k in metrics}
+    assert prefixes == {"train", "eval", "curriculum", "time"}
+    for key in ("eval/solved_fraction", "eval/solved_fraction_sem", "eval/final/solved_fraction",
+                "train/loss_objective", "train/episode_return", "time/fps"):
+        assert key in metrics, key
+    assert result.frames == 2400
+    path, payload = load_checkpoint(run)
+    assert payload["counters"]["frames"] == 2400
+    assert {"actor", "critic", "optimizer", "reward_scaler", "curriculum", "rng", "config"} <= set(payload)
+    assert "obs_norm.mean" in " ".join(payload["actor"])  # normaliser statistics are saved
+
+
+def test_resume_continues_at_the_same_stage_and_frame_count(faulty, tmp_path):
+    run = tmp_path / "run"
+    first = train(faulty_cfg("total_frames=2400", "curriculum.params.frames=1600"), run)
+    assert (first.stage, first.frames) == (1, 2400)
+    _, saved = load_checkpoint(run)
+    cfg = faulty_cfg("total_frames=4000", "curriculum.params.frames=1600", f"resume={run}")
+    trainer = Trainer(cfg, run)
+    assert trainer.counters.frames == 2400 and trainer.curriculum.index == 1
+    assert trainer.counters.frames_in_stage == saved["counters"]["frames_in_stage"]
+    for name, value in trainer.actor.state_dict().items():
+        torch.testing.assert_close(value, saved["actor"][name])
+    result = trainer.run_training()
+    assert (result.stage, result.frames) == (2, 4000)
+    # the same stage starts as without the interruption (see the budget test above)
+    assert [int(r["start_frame"]) for r in read_timeline(run / "timeline.csv")] == [0, 1600, 4000]
+    kinds = [e["event"] for e in load_events(run / "events.jsonl")]
+    assert kinds.count("resume") == 1 and (run / "config.resumed_2400.yaml").exists()
+
+
+def test_multiple_env_workers_train_and_promote(faulty, tmp_path):
+    cfg = faulty_cfg("total_frames=4000", "curriculum.params.frames=1600", "collector.workers=2")
+    result = train(cfg, tmp_path / "run")
+    assert (result.stage, result.frames) == (2, 4000)
+
+
+def test_unknown_curriculum_for_the_task_fails_before_any_work(tmp_path):
+    require_pointmass()
+    from curriculum_rl.build import ConfigError
+
+    with pytest.raises(ConfigError, match="curriculum choices"):
+        Trainer(compose(["task=pointmass", "curriculum.name=sds"]), tmp_path / "run")
+    assert not (tmp_path / "run" / "metrics.csv").exists()
+
+
+def test_timeline_reports_the_promoting_metric(tmp_path):
+    require_pointmass()
+    # a threshold of 0 promotes at the first full window: the mechanics, not the learning
+    cfg = compose(["task=pointmass", *TINY, "total_frames=2400",
+                   "curriculum.params.threshold=0.0", "curriculum.params.final_threshold=0.0",
+                   "curriculum.params.window=1", "curriculum.after_last=stop"])
+    result = train(cfg, tmp_path / "run")
+    rows = read_timeline(tmp_path / "run" / "timeline.csv")
+    assert result.curriculum_finished and len(rows) == 3
+    assert all(r["metric"] == "eval/solved_fraction" for r in rows)
+    assert json.loads(json.dumps(rows))[0]["reason"].startswith("eval/solved_fraction")

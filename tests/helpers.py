@@ -1,0 +1,51 @@
+"""Helpers shared by tests: composing run configs and registering test-only plugins."""
+
+from __future__ import annotations
+
+from importlib.metadata import EntryPoint
+
+import pytest
+from omegaconf import DictConfig
+
+from curriculum_rl import registry
+
+# Small, fast settings for mechanics tests on the point mass (seconds per run).
+TINY = [
+    "collector.num_envs=8",
+    "eval.num_envs=8",
+    "eval.episodes=8",
+    "eval.every_frames=800",
+    "checkpoint.every_frames=1600",
+    "algo.minibatch_size=200",
+    "algo.epochs=1",
+    "logger.progress=false",
+    "logger.plot=false",
+]
+
+
+def compose(overrides: list[str]) -> DictConfig:
+    """The run config Hydra would build for these command-line overrides."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_module
+
+    from curriculum_rl.cli import open_subtrees
+    from curriculum_rl.config.schema import register_configs
+
+    register_configs()
+    with initialize_config_module("curriculum_rl.conf", version_base=None):
+        return hydra_compose("config", overrides=open_subtrees(overrides))
+
+
+def add_test_plugin(monkeypatch, name: str, value: str) -> None:
+    """Make ``name`` resolvable by ``load_task`` as if an installed package declared it."""
+    found = registry._entry_points()
+    found[name] = EntryPoint(name=name, value=value, group=registry.ENTRY_POINT_GROUP)
+    monkeypatch.setattr(registry, "_entry_points", lambda: dict(found))
+
+
+def require_pointmass() -> None:
+    """Skip (saying why) when the example plugin is not installed."""
+    from curriculum_rl import list_tasks
+
+    if "pointmass" not in list_tasks():
+        pytest.skip("the example plugin is not installed: pip install -e examples/pointmass")
