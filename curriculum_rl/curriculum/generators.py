@@ -159,42 +159,99 @@ def sds_shape(
     physics_levels: Sequence[Any] = (),
     include_hold: bool = True,
     include_final: bool = True,
+    adjust: Mapping[int | str, Mapping[str, Any]] | None = None,
+    after_final: Sequence[Mapping[str, Any]] = (),
     final_criterion: PromotionCriterion | None = None,
 ) -> list[Stage]:
     """The generic SDS stage list.
 
     hold (random phase) → speeds from random phases → speeds from the fixed start → target
-    randomisation levels → physics randomisation levels → final task. Leaving out parts gives the
-    ablations: ``include_hold=False`` with only the final speed from random phases is
-    "location only"; only ``fixed_start_speeds`` is "speed only".
+    randomisation levels → physics randomisation levels → the final task → ``after_final``
+    refinements. Stages are numbered from 1 in that order (``01_hold``, ``02_speed_30_rp``...).
+    Leaving parts out gives the ablations: no hold and only the final speed from random phases
+    is "location only"; no hold and only fixed-start speeds is "speed only".
+
+    Args:
+        knobs: the task's meaning of phase, speed and randomisation.
+        base_params: the params the first stage derives from.
+        promotion: default criterion of every stage.
+        random_phase_speeds: speeds trained from random phases (after the hold).
+        fixed_start_speeds: speeds trained from the task's fixed start.
+        target_levels: target-randomisation levels, in order.
+        physics_levels: physics-randomisation levels, in order.
+        include_hold: start with the static hold.
+        include_final: add the final task after the randomisation stages.
+        adjust: stage number (1-based) or name -> an entry with extra ``params`` changes
+            (carried into later stages, like the knobs' own changes), ``algo`` overrides,
+            ``promote`` (criterion changes), ``transition`` or ``description`` — for lineages
+            that do not follow the shape exactly.
+        after_final: further stages after the final one, as :func:`stages_from_entries`
+            entries whose params changes accumulate from the final stage on.
+        final_criterion: criterion of the very last stage (default: ``promotion``).
     """
-    stages: list[Stage] = []
-
-    def add(name: str, params: Any, description: str) -> None:
-        stages.append(Stage(name, params, promotion.build(), description=description))
-
-    params = knobs.random_phase(base_params, True)
+    plan: list[tuple[str, Any, str]] = []  # (label, how to derive params, description)
     if include_hold:
-        add("hold", knobs.hold(params), "hold still, starting at random phases")
-    for value in random_phase_speeds:
-        params = knobs.speed(knobs.random_phase(params, True), value)
-        add(f"speed_{value}_random_phase", params, f"speed {value}, random phase")
-    for value in fixed_start_speeds:
-        params = knobs.speed(knobs.random_phase(params, False), value)
-        add(f"speed_{value}_fixed_start", params, f"speed {value}, fixed start")
+        plan.append(("hold", lambda p: knobs.hold(knobs.random_phase(p, True)),
+                     "hold still, starting at random phases"))
+    for v in random_phase_speeds:
+        plan.append((f"speed_{_label(v)}_rp",
+                     lambda p, v=v: knobs.speed(knobs.random_phase(p, True), v),
+                     f"speed {v}, random phases"))
+    for v in fixed_start_speeds:
+        plan.append((f"speed_{_label(v)}", lambda p, v=v: knobs.speed(knobs.random_phase(p, False), v),
+                     f"speed {v}, fixed start"))
     for level in target_levels:
-        params = knobs.randomise_targets(params, level)
-        add(f"targets_{level}", params, f"target randomisation {level}")
+        plan.append((f"targets_{_label(level)}",
+                     lambda p, lv=level: knobs.randomise_targets(p, lv),
+                     f"target randomisation {level}"))
     for level in physics_levels:
-        params = knobs.randomise_physics(params, level)
-        add(f"physics_{level}", params, f"physics randomisation {level}")
+        plan.append((f"physics_{_label(level)}",
+                     lambda p, lv=level: knobs.randomise_physics(p, lv),
+                     f"physics randomisation {level}"))
     if include_final:
-        add("final", knobs.final(params), "the target task")
-    if not stages:
+        plan.append(("final", knobs.final, "the target task"))
+    if not plan:
         raise ValueError("sds_shape produced no stages; give speeds or keep hold/final")
+    adjust = dict(adjust or {})
+    stages: list[Stage] = []
+    params = base_params
+    for number, (label, derive, description) in enumerate(plan, start=1):
+        name = f"{number:02d}_{label}"
+        extra = dict(adjust.pop(number, None) or adjust.pop(name, None) or {})
+        params = replace_params(derive(params), extra.get("params") or {})
+        promote = extra.get("promote")
+        stages.append(
+            Stage(
+                name,
+                params,
+                _criterion(promote, promotion) if promote else promotion.build(),
+                algo=dict(extra.get("algo") or {}),
+                transition=dict(extra.get("transition") or {}),
+                description=str(extra.get("description", description)),
+            )
+        )
+    if adjust:
+        raise ValueError(
+            f"adjust names stages that do not exist: {sorted(map(str, adjust))}; "
+            f"stages: {[s.name for s in stages]}"
+        )
+    if after_final:
+        entries = [
+            {**e, "name": f"{len(stages) + i:02d}_{e['name']}"}
+            for i, e in enumerate(after_final, start=1)
+        ]
+        stages += stages_from_entries(entries, params, promotion)
     if final_criterion is not None:
         stages[-1].criterion = final_criterion
     return stages
+
+
+def _label(value: Any) -> str:
+    if isinstance(value, (tuple, list)):
+        return "-".join(_label(v) for v in value)
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    return str(value)
 
 
 def single_stage(name: str, params: Any, criterion: PromotionCriterion | None = None) -> list[Stage]:
