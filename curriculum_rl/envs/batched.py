@@ -83,3 +83,19 @@ def episode_keys(env: BatchedEnv) -> tuple[str, ...]:
     """All per-episode statistic names ``env`` reports, common ones first."""
     extra = (CONDITION,) if getattr(env, "has_conditions", False) else ()
     return (EPISODE_RETURN, EPISODE_LENGTH, UNSTABLE, *env.metric_names, *extra)
+
+
+@runtime_checkable
+class RecordableEnv(Protocol):
+    """Optional: what a task exposes for rollout datasets (``curriculum_rl.analysis``).
+
+    The recorder calls :meth:`step_record` after every ``step`` and :meth:`episode_record`
+    before resetting an env whose episode ended. Arrays have the env index first.
+    """
+
+    def step_record(self) -> dict[str, np.ndarray]:
+        """Per-step quantities of the last step, e.g. ``qpos``, ``qvel``, ``ctrl`` (the muscle
+        excitations after the action mapping), ``muscle_act``, ``reward/<term>``."""
+
+    def episode_record(self) -> dict[str, np.ndarray]:
+        """The running episodes' task parameters, e.g. ``condition``, ``mass_1``, ``period``."""
