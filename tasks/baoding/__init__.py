@@ -1,0 +1,35 @@
+"""Baoding balls (MyoChallenge 2022) on myo-sim's MyoHand, as a batched environment.
+
+Importing this package is cheap: nothing is compiled until an env is built. The pieces live in
+
+* :mod:`.params` -- :class:`BaodingParams` (curriculum knobs), :class:`BaodingEnvConfig`
+  (run-wide options), the Table 1 presets :data:`PHASE_1` / :data:`PHASE_2`;
+* :mod:`.model` -- the MuJoCo scene and consistent per-env ball randomisation;
+* :mod:`.env` -- :class:`BaodingEnv` and the factory :func:`make_env`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+_EXPORTS = {
+    "BaodingParams": "params",
+    "BaodingEnvConfig": "params",
+    "PHASE_1": "params",
+    "PHASE_2": "params",
+    "CONDITION_NAMES": "params",
+    "BaodingEnv": "env",
+    "make_env": "env",
+    "OBS_LAYOUT": "env",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        import importlib
+
+        module = importlib.import_module(f"{__name__}.{_EXPORTS[name]}")
+        return getattr(module, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,216 @@
+"""Env throughput against the raw physics ceiling, side by side, for MuJoCo ``BatchedEnv`` tasks.
+
+For each task and physics-thread count this measures, interleaving repetitions so that load
+from other processes hits both alike:
+
+* **env steps/s**: ``env.step`` with uniform random actions in [-1, 1], done envs reset right
+  away (reset time included);
+* **raw/fs**: ``mj_step(m, d, frame_skip)`` on the env's own models and data with the same
+  control statistics (random actions through the env's muscle map), restoring each env's reset
+  state every mean-episode-length control steps (measured in the env run) so the contact regime
+  matches; reported as control steps/s, i.e. raw ``mj_step``/s divided by the frame skip;
+* their **ratio** (target >= 0.9), from many short alternating env/raw segments so that load
+  from other processes hits both alike, and the mean random-action episode length next to the
+  reference implementation's (MyoSuite's, where known).
+
+Add a task by adding a :class:`BenchTask` to :data:`TASKS`. Usage::
+
+    python bench/env_throughput.py                       # all tasks, 16 envs, 1 and 2 threads
+    python bench/env_throughput.py --tasks baoding_p1 --num-envs 8 --threads 1 --rounds 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from curriculum_rl.envs.mujoco_batch import ThreadPool, muscle_ctrl
+
+
+@dataclass(frozen=True)
+class BenchTask:
+    """A task to benchmark.
+
+    Attributes:
+        make_env: ``make_env(num_envs, physics_threads) -> env``; the env must expose ``sim``
+            (a ``MujocoBatch``), ``frame_skip``, ``action_size`` and ``config.action_mapping``.
+        reference_episode_length: mean random-action episode length of the reference
+            implementation (``None`` if unknown).
+        reference_label: where that number comes from.
+        make_reference_env: optional env factory with the reference's episode-ending settings,
+            for the episode-length comparison when ``make_env`` differs from them.
+    """
+
+    make_env: Callable[[int, int], Any]
+    reference_episode_length: float | None = None
+    reference_label: str = ""
+    make_reference_env: Callable[[int, int], Any] | None = None
+
+
+def _baoding(drop_threshold: float | None = None) -> Callable[[int, int], Any]:
+    def make(num_envs: int, threads: int) -> Any:
+        from curriculum_rl_tasks.baoding.env import BaodingEnv
+        from curriculum_rl_tasks.baoding.params import PHASE_1, BaodingEnvConfig
+
+        params = PHASE_1
+        if drop_threshold is not None:
+            params = dataclasses.replace(params, drop_threshold=drop_threshold)
+        return BaodingEnv(num_envs, params, BaodingEnvConfig(physics_threads=threads), seed=0)
+
+    return make
+
+
+TASKS: dict[str, BenchTask] = {
+    "baoding_p1": BenchTask(
+        make_env=_baoding(),
+        reference_episode_length=17.7,
+        reference_label="MyoSuite myoChallengeBaodingP1-v1 (drop 1.25 m)",
+        make_reference_env=_baoding(drop_threshold=1.25),
+    ),
+}
+
+
+class EnvRunner:
+    """Steps an env with uniform random actions, resetting done envs at once."""
+
+    def __init__(self, env: Any, rng: np.random.Generator) -> None:
+        self.env, self.rng = env, rng
+        self.lengths: list[float] = []
+        env.reset()
+
+    def run(self, steps: int) -> float:
+        """Run ``steps`` batch steps; return the seconds spent (resets included)."""
+        env = self.env
+        actions = self.rng.uniform(-1.0, 1.0, (steps, env.num_envs, env.action_size))
+        start = time.perf_counter()
+        for k in range(steps):
+            result = env.step(actions[k])
+            done = result.terminated | result.truncated
+            if done.any():
+                self.lengths.extend(result.episode["episode_length"][done].tolist())
+                env.reset(done)
+        return time.perf_counter() - start
+
+
+class RawRunner:
+    """``mj_step(m, d, frame_skip)`` on an env's models and data, as the env would step them.
+
+    Controls are the env's muscle map of uniform random actions; every ``period`` control steps
+    all envs go back to a reset state of the env. The runner steps its own copies of the data,
+    so the env's episodes are not disturbed between segments.
+    """
+
+    def __init__(self, env: Any, pool: ThreadPool, period: int, rng: np.random.Generator) -> None:
+        self.env, self.pool, self.period, self.rng = env, pool, max(1, period), rng
+        env.reset()
+        self.saved, self.datas = [], []
+        for m, d in zip(env.sim.models, env.sim.datas, strict=True):
+            for out in (self.saved, self.datas):
+                copy = mujoco.MjData(m)
+                mujoco.mj_copyData(copy, m, d)
+                out.append(copy)
+        self.count = 0
+        self.ctrl = np.zeros((env.num_envs, env.action_size))
+
+    def _one(self, i: int) -> None:
+        m, d = self.env.sim.models[i], self.datas[i]
+        if self.count % self.period == 0:
+            mujoco.mj_copyData(d, m, self.saved[i])
+        d.ctrl[:] = self.ctrl[i]
+        mujoco.mj_step(m, d, self.env.frame_skip)
+
+    def run(self, steps: int) -> float:
+        """Run ``steps`` control steps of all envs; return the seconds spent."""
+        env = self.env
+        ctrl = muscle_ctrl(
+            self.rng.uniform(-1.0, 1.0, (steps, env.num_envs, env.action_size)),
+            env.config.action_mapping,
+        )
+        indices = list(range(env.num_envs))
+        start = time.perf_counter()
+        for k in range(steps):
+            self.ctrl = ctrl[k]
+            self.pool.map(self._one, indices)
+            self.count += 1
+        return time.perf_counter() - start
+
+
+def mean_episode_length(make: Callable[[int, int], Any], num_envs: int, episodes: int) -> float:
+    """Mean random-action episode length of ``episodes`` episodes."""
+    env = make(num_envs, 1)
+    runner = EnvRunner(env, np.random.default_rng(1))
+    while len(runner.lengths) < episodes:
+        runner.run(50)
+    env.close()
+    return float(np.mean(runner.lengths[:episodes]))
+
+
+def bench_task(name: str, task: BenchTask, args: argparse.Namespace) -> None:
+    n, seg = args.num_envs, args.segment
+    print(f"\n== {name}: {n} envs, {args.rounds} rounds of {seg} env steps + {seg} raw steps")
+    print(f"{'threads':>7} {'env steps/s':>12} {'raw/fs':>10} {'ratio':>6} {'raw mj_step/s':>14}")
+    lengths: list[float] = []
+    for threads in args.threads:
+        env = task.make_env(n, threads)
+        pool = ThreadPool(min(threads, n))
+        rng = np.random.default_rng(0)
+        runner = EnvRunner(env, rng)
+        runner.run(100)  # warm-up, and the episode length the raw runner resets with
+        raw = RawRunner(env, pool, round(float(np.mean(runner.lengths))), rng)
+        runner = EnvRunner(env, rng)
+        raw.run(10)
+        # Short alternating segments, so load from other processes hits both alike.
+        t_env = t_raw = 0.0
+        ratios = []
+        for _ in range(args.rounds):
+            te, tr = runner.run(seg), raw.run(seg)
+            t_env, t_raw = t_env + te, t_raw + tr
+            ratios.append(tr / te)
+        lengths.extend(runner.lengths)
+        env.close()
+        pool.close()
+        e, r = n * seg * args.rounds / t_env, n * seg * args.rounds / t_raw
+        q1, q3 = np.percentile(ratios, [25, 75])
+        print(f"{threads:>7} {e:>12.0f} {r:>10.0f} {e / r:>6.2f} {r * env.frame_skip:>14.0f}")
+        print(f"{'':>7} per-round ratio quartiles {q1:.2f}-{q3:.2f}")
+    print(f"mean random-action episode length ({len(lengths)} episodes): {np.mean(lengths):.2f}")
+    if task.reference_episode_length is not None:
+        ours = float(np.mean(lengths))
+        if task.make_reference_env is not None:
+            ours = mean_episode_length(task.make_reference_env, n, args.ref_episodes)
+        print(
+            f"  with the reference's settings: {ours:.2f} vs {task.reference_episode_length} "
+            f"({task.reference_label})"
+        )
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--tasks", nargs="*", default=list(TASKS), choices=list(TASKS))
+    parser.add_argument("--num-envs", type=int, default=16)
+    parser.add_argument("--segment", type=int, default=20, help="steps per env/raw segment")
+    parser.add_argument("--rounds", type=int, default=30, help="env/raw segment pairs")
+    parser.add_argument("--threads", type=int, nargs="*", default=[1, 2])
+    parser.add_argument("--ref-episodes", type=int, default=300)
+    args = parser.parse_args(argv)
+    # MuJoCo appends warnings to MUJOCO_LOG.TXT in the working directory: keep it out of the repo.
+    os.chdir(tempfile.mkdtemp(prefix="env_throughput_"))
+    print(f"python {sys.version.split()[0]}, mujoco {mujoco.__version__}, {os.cpu_count()} CPUs")
+    start = time.perf_counter()
+    for name in args.tasks:
+        bench_task(name, TASKS[name], args)
+    print(f"\ntotal {time.perf_counter() - start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,2 @@
+# Baoding curriculum 'sds' (tasks/baoding/curricula.py; parameters: curriculum.params.*).
+name: sds

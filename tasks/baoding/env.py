@@ -1,0 +1,493 @@
+"""``BaodingEnv``: MyoChallenge-2022 Baoding balls as a batched env (``BatchedEnv`` protocol).
+
+``N`` MyoHand simulators are stepped together (frame skip 10 at 0.0025 s: 40 Hz control, 200-step
+episodes), and observation, reward and episode statistics are computed for all of them with
+array operations. Semantics (MyoSuite's ``baoding.py`` unless stated):
+
+* Targets. Per episode a task (HOLD 0 / CW 1 / CCW 2), start angle ``t1_0`` (``t2_0 = t1_0 - pi``),
+  ellipse radii and period ``T`` are drawn; at control step ``c`` the target angles are
+  ``t_i = s 2 pi c dt / T + t_i0`` with ``s = 0, -1, +1``. Step ``k`` (1-based) uses ``c = k - 1``
+  (set before its physics), so its observation and reward use that target; the reset
+  observation shows ``c = 0`` too (MyoSuite's counter-before-increment order). The targets live
+  in the ``trapezium_r`` frame and move with the hand: their world positions are computed from
+  that body's post-step pose rather than written into shared site positions (see
+  :meth:`BaodingEnv.sync_target_sites` for rendering).
+* Observation (``joints``, 86) of step ``k``: the post-physics state -- hand qpos, ball centres,
+  ball linear velocities times dt, target positions (the step's targets on the moved hand), the
+  target-ball errors and the muscle activations, all in world frame. MyoSuite gets the same
+  numbers from an extra ``mj_forward`` after ``mj_step``; here ``mj_kinematics`` suffices, since
+  everything but the target positions is read from the state itself. See :data:`OBS_LAYOUT`.
+* Reward ``sum_k w_k r_k`` with ``pos_dist_i = -d_i``, ``alive = not fallen``,
+  ``solved = (d1 < eps)(d2 < eps)(not fallen)``, ``act_reg = -||act|| / 39``.
+* Termination when a ball's centre is below the drop threshold (or the physics is unstable);
+  truncation at ``episode_steps``.
+* Episode statistics: ``solved_fraction`` = solved steps / ``episode_steps`` (the paper's
+  Equation 1 with T = 200: steps after an early drop count as unsolved), ``effort`` = mean over
+  the episode's steps of ``||act|| / 39`` (MyoSuite's ``effort``, i.e. ``-act_reg``),
+  ``episode_return``, ``episode_length``, ``unstable`` and ``condition`` (0 hold, 1 cw, 2 ccw).
+
+Call :meth:`BaodingEnv.reset` before the first step. Stepping an env whose episode has ended
+(without ``reset``) leaves it untouched: same observation, zero reward, the same done flags and
+episode statistics again.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+from curriculum_rl_tasks import myohand
+from curriculum_rl_tasks.baoding import model as scene_lib
+from curriculum_rl_tasks.baoding.params import (
+    CCW,
+    CONDITION_NAMES,
+    CW,
+    HOLD,
+    NOMINAL_BALL_FRICTION,
+    PHASE_1,
+    START_ANGLE,
+    TASK_SIGN,
+    BaodingEnvConfig,
+    BaodingParams,
+    period_range,
+)
+
+from curriculum_rl.envs.batched import (
+    CONDITION,
+    EPISODE_LENGTH,
+    EPISODE_RETURN,
+    UNSTABLE,
+    StepResult,
+)
+from curriculum_rl.envs.mujoco_batch import MujocoBatch, muscle_ctrl, spawn_generators
+
+NU = myohand.NUM_MUSCLES
+NJ = myohand.NUM_JOINTS
+
+# Observation layouts: name -> slice. "joints" is MyoSuite's 86-dim layout; "proprio" replaces
+# the 23 joint angles by the 39 muscle lengths (m), velocities (m/s) and forces (N, negative =
+# pulling), computed at the post-step state, and keeps the rest.
+_TAIL = (
+    ("ball1_pos", 3), ("ball1_vel_dt", 3), ("ball2_pos", 3), ("ball2_vel_dt", 3),
+    ("target1_pos", 3), ("target2_pos", 3), ("target1_err", 3), ("target2_err", 3),
+    ("act", NU),
+)  # fmt: skip
+
+
+def _layout(head: tuple[tuple[str, int], ...]) -> dict[str, slice]:
+    out, start = {}, 0
+    for name, size in (*head, *_TAIL):
+        out[name] = slice(start, start + size)
+        start += size
+    return out
+
+
+OBS_LAYOUT: dict[str, dict[str, slice]] = {
+    "joints": _layout((("hand_qpos", NJ),)),
+    "proprio": _layout((("muscle_length", NU), ("muscle_velocity", NU), ("muscle_force", NU))),
+}
+OBS_SIZE = {name: layout["act"].stop for name, layout in OBS_LAYOUT.items()}
+
+# noise_fingers: thumb joints (qpos 4-6) get U(+-10 deg n), finger flexions U(0, 30 deg n).
+_THUMB_NOISE_JOINTS = np.array([4, 5, 6])
+_FINGER_FLEXION_JOINTS = np.array([7, 9, 10, 11, 13, 14, 15, 17, 18, 19, 21, 22])
+_TASK_CODE = {"hold": HOLD, "cw": CW, "ccw": CCW}
+# Reward terms, in the order of BaodingEnv.terms and of the params' weight_* fields.
+REWARD_TERMS = ("pos_dist_1", "pos_dist_2", "alive", "solved", "act_reg")
+_ZERO_COUNTER = np.zeros(1, dtype=np.int64)
+# Layout of the per-reset vector of uniforms.
+_U_TASK, _U_RSI, _U_PHASE, _U_OVERLAP, _U_ANGLE, _U_XR, _U_YR, _U_PERIOD = range(8)
+_U_MASS, _U_RADIUS, _U_FRICTION = 8, 10, 12
+_U_THUMB = _U_FRICTION + 6
+_U_FINGERS = _U_THUMB + _THUMB_NOISE_JOINTS.size
+_U_SIZE = _U_FINGERS + _FINGER_FLEXION_JOINTS.size
+
+
+class BaodingEnv:
+    """``num_envs`` Baoding-balls simulators stepped together (a ``BatchedEnv``).
+
+    Args:
+        num_envs: number of simulators.
+        params: task parameters of the first episodes (see :meth:`set_params`).
+        config: run-wide options (observation variant, action map, threads, hand build).
+        seed: seed of the per-env random generators (see :meth:`seed`).
+    """
+
+    metric_names = ("solved_fraction", "effort")
+    has_conditions = True
+    condition_names = CONDITION_NAMES
+
+    def __init__(
+        self,
+        num_envs: int,
+        params: BaodingParams = PHASE_1,
+        config: BaodingEnvConfig | None = None,
+        seed: int = 0,
+    ) -> None:
+        self.config = config or BaodingEnvConfig()
+        cfg = self.config
+        self.scene = scene_lib.compile_baoding(cfg.hand)
+        self.sim = MujocoBatch(self.scene.model, num_envs, cfg.physics_threads)
+        self.num_envs = n = int(num_envs)
+        self.action_size = NU
+        self.layout = OBS_LAYOUT[cfg.observation]
+        self.observation_size = OBS_SIZE[cfg.observation]
+        self.max_episode_steps = cfg.episode_steps
+        self.frame_skip = cfg.frame_skip
+        self.dt = cfg.frame_skip * self.scene.model.opt.timestep
+        self._proprio = cfg.observation == "proprio"
+        self._pending = self._check_params(params)
+        self.params: list[BaodingParams] = [self._pending] * n
+
+        model = self.scene.model
+        # Per-episode draws.
+        self.condition = np.zeros(n, dtype=np.int64)
+        self.theta0 = np.zeros(n)
+        self.omega = np.zeros(n)
+        self.x_radius = np.zeros(n)
+        self.y_radius = np.zeros(n)
+        self.drop_threshold = np.zeros(n)
+        self.success_radius = np.zeros(n)
+        self.weights = np.zeros((n, 5))  # pos_dist_1, pos_dist_2, alive, solved, act_reg
+        self.period = np.zeros(n)
+        # Ball physics currently in each model: radius, mass, friction (3), per ball.
+        self.ball_physics = np.tile(self._nominal_ball(), (n, 2, 1))
+        # Episode progress.
+        self.counter = np.zeros(n, dtype=np.int64)
+        self.episode_return = np.zeros(n)
+        self.solved_steps = np.zeros(n)
+        self.effort_sum = np.zeros(n)
+        self.ep_unstable = np.zeros(n)
+        self.terms = np.zeros((n, 5))  # the last step's reward terms, in REWARD_TERMS order
+        # Envs start "not running": call reset() first (stepping them before is a no-op).
+        self.done = np.ones(n, dtype=bool)
+        self.terminated = np.zeros(n, dtype=bool)
+        self.truncated = np.zeros(n, dtype=bool)
+        # Post-step buffers filled by the physics workers.
+        self.qpos = np.zeros((n, model.nq))
+        self.qvel = np.zeros((n, model.nv))
+        self.act = np.zeros((n, model.na))
+        self.target_local = np.zeros((n, 2, 3))  # this step's targets in the trapezium frame
+        self.trap_pos = np.zeros((n, 3))  # post-step pose of the targets' frame
+        self.trap_mat = np.zeros((n, 9))
+        self.muscle = np.zeros((n, 3, NU)) if self._proprio else None
+        self.obs = np.zeros((n, self.observation_size), dtype=np.float32)
+        self._ctrl = np.zeros((n, NU))
+        self._b_qpos = [slice(a, a + 3) for a in self.scene.ball_qpos]
+        self._b_qvel = [slice(a, a + 3) for a in self.scene.ball_qvel]
+        self.seed(seed)
+
+    # ----------------------------------------------------------------------------- protocol
+
+    def seed(self, seed: int) -> None:
+        """Re-seed: env ``i`` draws from ``SeedSequence(seed).spawn(N)[i]``."""
+        self.rngs = spawn_generators(seed, self.num_envs)
+
+    def set_params(self, params: BaodingParams) -> None:
+        """Use ``params`` from each env's next :meth:`reset` on (never mid-episode)."""
+        self._pending = self._check_params(params)
+
+    def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
+        """Start new episodes where ``mask`` is true (all if ``None``); return ``[N, obs]``."""
+        idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
+        for i in idx:
+            self._reset_one(int(i))
+        if idx.size:
+            self._write_obs(idx)
+        return self.obs.copy()
+
+    def step(self, action: np.ndarray) -> StepResult:
+        """Advance every running env by one control step (``frame_skip`` physics substeps)."""
+        n = self.num_envs
+        action = np.asarray(action, dtype=np.float64).reshape(n, NU)
+        muscle_ctrl(action, self.config.action_mapping, out=self._ctrl)
+        idx = np.flatnonzero(~self.done)
+        reward = np.zeros(n, dtype=np.float32)
+        if idx.size:
+            # This step's targets: counter before the increment.
+            self._place_targets(idx, self.counter[idx])
+            unstable_all = self.sim.step(
+                self._ctrl, self.frame_skip, idx, self._gather, check_finite=False
+            )
+            self.counter[idx] += 1
+            reward[idx] = self._advance(idx, unstable_all[idx])
+        episode = {
+            EPISODE_RETURN: self.episode_return.copy(),
+            EPISODE_LENGTH: self.counter.astype(np.float64),
+            UNSTABLE: self.ep_unstable.copy(),
+            "solved_fraction": self.solved_steps / self.max_episode_steps,
+            "effort": self.effort_sum / np.maximum(self.counter, 1),
+            CONDITION: self.condition.astype(np.float64),
+        }
+        return StepResult(
+            self.obs.copy(), reward, self.terminated.copy(), self.truncated.copy(), episode
+        )
+
+    def close(self) -> None:
+        """Stop the physics threads."""
+        self.sim.close()
+
+    # --------------------------------------------------------------- RecordableEnv (optional)
+
+    def step_record(self) -> dict[str, np.ndarray]:
+        """The last step's hand state, muscle excitations/activations and reward terms."""
+        out = {
+            "qpos": self.qpos[:, :NJ].copy(),
+            "qvel": self.qvel[:, :NJ].copy(),
+            "ctrl": self._ctrl.copy(),
+            "muscle_act": self.act.copy(),
+        }
+        for k, name in enumerate(REWARD_TERMS):
+            out[f"reward/{name}"] = self.terms[:, k].copy()
+        return out
+
+    def episode_record(self) -> dict[str, np.ndarray]:
+        """The running episodes' draws: task, ellipse, period, start angle, ball physics."""
+        out = {
+            CONDITION: self.condition.astype(np.float64),
+            "x_radius": self.x_radius.copy(),
+            "y_radius": self.y_radius.copy(),
+            "period": self.period.copy(),
+            "start_angle": self.theta0.copy(),
+        }
+        for b in range(2):
+            out[f"size_{b + 1}"] = self.ball_physics[:, b, 0].copy()
+            out[f"mass_{b + 1}"] = self.ball_physics[:, b, 1].copy()
+            for k in range(3):
+                out[f"friction_{b + 1}_{k}"] = self.ball_physics[:, b, 2 + k].copy()
+        return out
+
+    # ---------------------------------------------------------------------------- internals
+
+    @staticmethod
+    def _check_params(params: BaodingParams) -> BaodingParams:
+        if not isinstance(params, BaodingParams):
+            raise TypeError(f"BaodingEnv params must be BaodingParams, got {type(params).__name__}")
+        return params
+
+    @staticmethod
+    def _nominal_ball() -> np.ndarray:
+        return np.array(
+            [scene_lib.NOMINAL_BALL_RADIUS, scene_lib.NOMINAL_BALL_MASS, *NOMINAL_BALL_FRICTION]
+        )
+
+    def _reset_one(self, i: int) -> None:
+        p = self._pending
+        self.params[i] = p
+        # One draw of all uniforms in a fixed layout (see _U_*), whatever the params: the stream
+        # never depends on branches, and one generator call is far cheaper than thirty.
+        u = self.rngs[i].random(_U_SIZE)
+        code = min(int(3.0 * u[_U_TASK]), 2) if p.task == "random" else _TASK_CODE[p.task]
+        rsi = u[_U_RSI] < p.rsi_probability
+        overlap = u[_U_OVERLAP] < p.overlap_probability
+        x_r = _scale(u[_U_XR], p.x_radius)
+        y_r = _scale(u[_U_YR], p.y_radius)
+        period = _scale(u[_U_PERIOD], period_range(p.period))
+        mass = [_scale(u[_U_MASS + b], p.ball_mass) for b in range(2)]
+        radius = [_scale(u[_U_RADIUS + b], p.ball_radius) for b in range(2)]
+        delta = np.asarray(p.ball_friction_delta)
+        fric_u = 2.0 * u[_U_FRICTION : _U_FRICTION + 6].reshape(2, 3) - 1.0
+        friction = NOMINAL_BALL_FRICTION + delta * fric_u
+        thumb_noise = 2.0 * u[_U_THUMB : _U_THUMB + _THUMB_NOISE_JOINTS.size] - 1.0
+        finger_noise = u[_U_FINGERS : _U_FINGERS + _FINGER_FLEXION_JOINTS.size]
+
+        if rsi:
+            theta0 = START_ANGLE + math.pi * (2.0 * u[_U_PHASE] - 1.0)
+        elif overlap:
+            theta0 = START_ANGLE
+        elif p.init_angle_limit is None:
+            theta0 = 2.0 * math.pi * u[_U_ANGLE]
+        else:
+            theta0 = START_ANGLE + p.init_angle_limit * (2.0 * u[_U_ANGLE] - 1.0)
+        self.condition[i] = code
+        self.theta0[i] = theta0
+        self.omega[i] = TASK_SIGN[code] * 2.0 * math.pi / period
+        self.x_radius[i], self.y_radius[i] = x_r, y_r
+        self.period[i] = period
+        self.drop_threshold[i] = p.drop_threshold
+        self.success_radius[i] = p.success_radius
+        self.weights[i] = (
+            p.weight_pos_dist_1,
+            p.weight_pos_dist_2,
+            p.weight_alive,
+            p.weight_solved,
+            p.weight_act_reg,
+        )
+
+        phys = np.column_stack([radius, mass, friction])
+        if not np.array_equal(phys, self.ball_physics[i]):
+            own = self.sim.writable_model(i)
+            for b in range(2):
+                if not np.array_equal(phys[b], self.ball_physics[i, b]):
+                    scene_lib.set_ball_physics(own, self.scene, b, *phys[b, :2], phys[b, 2:])
+            self.ball_physics[i] = phys
+        m, d = self.sim.models[i], self.sim.datas[i]
+        self.sim.reset_data(i)
+        q = myohand.palm_up_qpos()
+        n = p.finger_noise
+        q[_THUMB_NOISE_JOINTS] += math.radians(10.0) * n * thumb_noise
+        q[_FINGER_FLEXION_JOINTS] += math.radians(30.0) * n * finger_noise
+        d.qpos[:NJ] = q
+        self._place_targets(np.array([i]), _ZERO_COUNTER)
+        mujoco.mj_kinematics(m, d)
+        if rsi:
+            self._balls_on_targets(i, m, d)
+
+        self.counter[i] = 0
+        self.episode_return[i] = 0.0
+        self.solved_steps[i] = 0.0
+        self.effort_sum[i] = 0.0
+        self.ep_unstable[i] = 0.0
+        self.terms[i] = 0.0
+        self.done[i] = self.terminated[i] = self.truncated[i] = False
+        self._gather(i, m, d, kinematics=False)
+
+    def _balls_on_targets(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """RSI: put each ball at its target's (x, y), resting ``RSI_CLEARANCE`` above the hand."""
+        trap = self.scene.trapezium
+        targets = d.xpos[trap] + self.target_local[i] @ d.xmat[trap].reshape(3, 3).T
+        for b in range(2):
+            scene_lib.place_above_hand(m, d, self.scene, b, targets[b, :2], targets[b, 2] + 0.1)
+        mujoco.mj_kinematics(m, d)
+
+    def _place_targets(self, idx: np.ndarray, counter: np.ndarray) -> None:
+        """Set the targets (trapezium frame) of envs ``idx`` for control-step ``counter``."""
+        theta1 = self.omega[idx] * counter * self.dt + self.theta0[idx]
+        theta = np.stack([theta1, theta1 - math.pi], axis=1)
+        self.target_local[idx] = scene_lib.target_local(
+            theta, self.x_radius[idx, None], self.y_radius[idx, None]
+        )
+
+    def sync_target_sites(self, i: int) -> mujoco.MjModel:
+        """Write env ``i``'s current targets into its model's target sites (e.g. to render it).
+
+        Stepping never reads the sites (target positions come from the trapezium frame), and
+        the model may be shared with other envs, so call this right before rendering env ``i``.
+        """
+        model = self.sim.models[i]
+        model.site_pos[self.scene.target_site] = self.target_local[i]
+        return model
+
+    def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData, kinematics: bool = True) -> None:
+        """Post-physics (worker thread): refresh positions and copy what the obs needs."""
+        if self._proprio:
+            # Muscle length/velocity/force at the post-step state (mj_step's are one substep old).
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_tendon(m, d)
+            mujoco.mj_transmission(m, d)
+            mujoco.mj_fwdVelocity(m, d)
+            mujoco.mj_fwdActuation(m, d)
+            self.muscle[i, 0] = d.actuator_length
+            self.muscle[i, 1] = d.actuator_velocity
+            self.muscle[i, 2] = d.actuator_force
+        elif kinematics:
+            mujoco.mj_kinematics(m, d)
+        self.qpos[i] = d.qpos
+        self.qvel[i] = d.qvel
+        self.act[i] = d.act
+        trap = self.scene.trapezium
+        self.trap_pos[i] = d.xpos[trap]
+        self.trap_mat[i] = d.xmat[trap]
+
+    def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
+        """Reward, termination, episode bookkeeping and observations of the stepped envs ``idx``."""
+        # Plain slices when every env ran (the usual case): no fancy-index copies.
+        sel = slice(None) if idx.size == self.num_envs else idx
+        unstable = (
+            unstable | ~np.isfinite(self.qpos[sel]).all(1) | ~np.isfinite(self.qvel[sel]).all(1)
+        )
+        ball1 = self.qpos[sel, self._b_qpos[0]]
+        ball2 = self.qpos[sel, self._b_qpos[1]]
+        targets = self._targets_world(sel)
+        err1 = targets[:, 0] - ball1
+        err2 = targets[:, 1] - ball2
+        d1 = np.sqrt(np.einsum("ij,ij->i", err1, err1))
+        d2 = np.sqrt(np.einsum("ij,ij->i", err2, err2))
+        drop = self.drop_threshold[sel]
+        fallen = (ball1[:, 2] < drop) | (ball2[:, 2] < drop)
+        eps = self.success_radius[sel]
+        solved = (d1 < eps) & (d2 < eps) & ~fallen
+        act = self.act[sel]
+        act_norm = np.sqrt(np.einsum("ij,ij->i", act, act)) / NU
+        if unstable.any():  # an unstable step earns nothing (all terms 0)
+            d1[unstable] = d2[unstable] = act_norm[unstable] = 0.0
+            fallen = fallen | unstable
+            solved &= ~unstable
+        terms = np.stack([-d1, -d2, ~fallen, solved, -act_norm], axis=1)
+        reward = np.einsum("ij,ij->i", self.weights[sel], terms)
+        self.terms[sel] = terms
+        self.episode_return[sel] += reward
+        self.solved_steps[sel] += solved
+        self.effort_sum[sel] += act_norm
+        terminated = fallen | unstable
+        truncated = (self.counter[sel] >= self.max_episode_steps) & ~terminated
+        self.terminated[sel] = terminated
+        self.truncated[sel] = truncated
+        self.done[sel] = terminated | truncated
+        self.ep_unstable[sel] = unstable
+
+        # Observations; an unstable env keeps its previous (finite) one.
+        if unstable.any():
+            good: slice | np.ndarray = ~unstable
+            rows: slice | np.ndarray = np.arange(self.num_envs)[sel][good]
+        else:
+            good, rows = slice(None), sel
+        lay, obs = self.layout, self.obs
+        if self._proprio:
+            obs[rows, lay["muscle_length"]] = self.muscle[rows, 0]
+            obs[rows, lay["muscle_velocity"]] = self.muscle[rows, 1]
+            obs[rows, lay["muscle_force"]] = self.muscle[rows, 2]
+        else:
+            obs[rows, lay["hand_qpos"]] = self.qpos[rows, :NJ]
+        obs[rows, lay["ball1_pos"]] = ball1[good]
+        obs[rows, lay["ball1_vel_dt"]] = self.qvel[rows, self._b_qvel[0]] * self.dt
+        obs[rows, lay["ball2_pos"]] = ball2[good]
+        obs[rows, lay["ball2_vel_dt"]] = self.qvel[rows, self._b_qvel[1]] * self.dt
+        obs[rows, lay["target1_pos"]] = targets[good, 0]
+        obs[rows, lay["target2_pos"]] = targets[good, 1]
+        obs[rows, lay["target1_err"]] = err1[good]
+        obs[rows, lay["target2_err"]] = err2[good]
+        obs[rows, lay["act"]] = act[good]
+        return reward
+
+    def _targets_world(self, sel: slice | np.ndarray) -> np.ndarray:
+        """``[n, 2, 3]`` world target positions from the gathered trapezium poses."""
+        rot = self.trap_mat[sel].reshape(-1, 3, 3)
+        return self.trap_pos[sel, None, :] + np.einsum("nkj,nij->nki", self.target_local[sel], rot)
+
+    def _write_obs(self, idx: np.ndarray) -> None:
+        """Observation rows of envs ``idx`` from the gathered state (used at reset)."""
+        lay, obs = self.layout, self.obs
+        ball1 = self.qpos[idx, self._b_qpos[0]]
+        ball2 = self.qpos[idx, self._b_qpos[1]]
+        targets = self._targets_world(idx)
+        if self._proprio:
+            obs[idx, lay["muscle_length"]] = self.muscle[idx, 0]
+            obs[idx, lay["muscle_velocity"]] = self.muscle[idx, 1]
+            obs[idx, lay["muscle_force"]] = self.muscle[idx, 2]
+        else:
+            obs[idx, lay["hand_qpos"]] = self.qpos[idx, :NJ]
+        obs[idx, lay["ball1_pos"]] = ball1
+        obs[idx, lay["ball1_vel_dt"]] = self.qvel[idx, self._b_qvel[0]] * self.dt
+        obs[idx, lay["ball2_pos"]] = ball2
+        obs[idx, lay["ball2_vel_dt"]] = self.qvel[idx, self._b_qvel[1]] * self.dt
+        obs[idx, lay["target1_pos"]] = targets[:, 0]
+        obs[idx, lay["target2_pos"]] = targets[:, 1]
+        obs[idx, lay["target1_err"]] = targets[:, 0] - ball1
+        obs[idx, lay["target2_err"]] = targets[:, 1] - ball2
+        obs[idx, lay["act"]] = self.act[idx]
+
+
+def _scale(u: float, bounds: tuple[float, float]) -> float:
+    """``U(lo, hi)`` from a ``U(0, 1)`` draw ``u``; exact (and ``inf``-safe) when ``lo == hi``."""
+    lo, hi = bounds
+    return lo if lo == hi else lo + (hi - lo) * float(u)
+
+
+def make_env(
+    num_envs: int, params: BaodingParams, env_config: BaodingEnvConfig, seed: int
+) -> BaodingEnv:
+    """The plugin's env factory: ``num_envs`` Baoding simulators seeded with ``seed``."""
+    return BaodingEnv(num_envs, params, env_config, seed)

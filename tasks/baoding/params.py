@@ -1,0 +1,203 @@
+"""Baoding parameters: the curriculum knobs (:class:`BaodingParams`), the run-wide env options
+(:class:`BaodingEnvConfig`) and the paper's Table 1 presets :data:`PHASE_1` / :data:`PHASE_2`.
+
+Everything is a plain frozen dataclass with flat fields, so a curriculum stage changes a knob by
+name (``period: [4, 6]`` in YAML arrives as a tuple) and instances hash and compare by value.
+Ranges are ``(min, max)`` tuples drawn uniformly once per episode; a degenerate range is a
+constant.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from curriculum_rl_tasks.myohand import COLLISION_MODES, LEGACY_SKIN_SOLIMP, HandOptions
+
+Range = tuple[float, float]
+
+# Task (condition) codes, as MyoSuite numbers them; reported per episode as ``condition``.
+HOLD, CW, CCW = 0, 1, 2
+CONDITION_NAMES = ("hold", "cw", "ccw")
+TASKS = ("ccw", "cw", "hold", "random")
+# Rotation sense of each condition code (angle increases counter-clockwise).
+TASK_SIGN = {HOLD: 0.0, CW: -1.0, CCW: 1.0}
+
+# A period of ``STATIC`` keeps the targets still (zero angular speed) whatever the task.
+STATIC = math.inf
+# Default start angle of target 1 (and of ball 1's place on the palm); target 2 is opposite.
+START_ANGLE = 0.75 * math.pi
+
+# Nominal ball (the legacy model's): radius (m), mass (kg), sliding/torsional/rolling friction.
+NOMINAL_BALL_RADIUS = 0.022
+NOMINAL_BALL_MASS = 0.043
+NOMINAL_BALL_FRICTION = (1.0, 0.005, 0.0001)
+
+
+@dataclass(frozen=True)
+class BaodingParams:
+    """One curriculum stage's task parameters (applied at each env's next episode start)."""
+
+    # Target period (s): a float, a (min, max) range drawn per episode, or STATIC (= inf).
+    period: float | Range = 5.0
+    # "ccw", "cw", "hold" or "random" (uniform over the three, drawn per episode).
+    task: str = "ccw"
+    # P(reference-state init): both start angles get a U(-pi, pi) phase, balls go on the targets.
+    rsi_probability: float = 0.0
+    # Without RSI: target-1 start angle = 3pi/4 + U(-L, L), balls at default; None = U(0, 2pi).
+    init_angle_limit: float | None = 0.0
+    # P(start angle forced to 3pi/4, i.e. targets on the balls), checked before the limit rule.
+    overlap_probability: float = 0.0
+    # Range of the ellipse's x radius (m, in the target frame), drawn per episode.
+    x_radius: Range = (0.025, 0.025)
+    # Range of the ellipse's y radius (m), drawn per episode.
+    y_radius: Range = (0.028, 0.028)
+    # Range of each ball's mass (kg), drawn per ball and episode.
+    ball_mass: Range = (NOMINAL_BALL_MASS, NOMINAL_BALL_MASS)
+    # Range of each ball's radius (m), drawn per ball and episode.
+    ball_radius: Range = (NOMINAL_BALL_RADIUS, NOMINAL_BALL_RADIUS)
+    # Friction = nominal (1, 0.005, 1e-4) + U(-delta, delta) per coefficient, ball and episode.
+    ball_friction_delta: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # noise_fingers n: thumb joints 4-6 +U(+-10deg n), finger flexions +U(0, 30deg n) at reset.
+    finger_noise: float = 0.0
+    # The episode ends when either ball's centre is below this world height (m).
+    drop_threshold: float = 1.3
+    # A step is solved when both balls are within this distance (m) of their targets.
+    success_radius: float = 0.015
+    # Reward weight of pos_dist_1 = -||target1 - ball1||.
+    weight_pos_dist_1: float = 1.0
+    # Reward weight of pos_dist_2 = -||target2 - ball2||.
+    weight_pos_dist_2: float = 1.0
+    # Reward weight of alive = 1 while no ball has dropped.
+    weight_alive: float = 1.0
+    # Reward weight of solved = (d1 < eps)(d2 < eps)(not dropped).
+    weight_solved: float = 5.0
+    # Reward weight of act_reg = -||act|| / 39.
+    weight_act_reg: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.task not in TASKS:
+            raise ValueError(f"task must be one of {TASKS}, got {self.task!r}")
+        for name in ("rsi_probability", "overlap_probability"):
+            p = getattr(self, name)
+            if not 0.0 <= p <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {p}")
+        lo, hi = period_range(self.period)
+        if not 0.0 < lo <= hi:
+            raise ValueError(f"period must be > 0 with min <= max, got {self.period!r}")
+        for name in ("x_radius", "y_radius", "ball_mass", "ball_radius"):
+            r = getattr(self, name)
+            if len(r) != 2 or not 0.0 <= r[0] <= r[1]:
+                raise ValueError(f"{name} must be a (min, max) range with 0 <= min <= max: {r!r}")
+        if self.ball_radius[0] <= 0.0 or self.ball_mass[0] <= 0.0:
+            raise ValueError("ball radius and mass must be positive")
+        if len(self.ball_friction_delta) != 3 or any(
+            not 0.0 <= dl <= nom
+            for dl, nom in zip(self.ball_friction_delta, NOMINAL_BALL_FRICTION, strict=False)
+        ):
+            raise ValueError(
+                "ball_friction_delta must be 3 values in [0, nominal], got "
+                f"{self.ball_friction_delta!r}"
+            )
+        if self.init_angle_limit is not None and self.init_angle_limit < 0.0:
+            raise ValueError(f"init_angle_limit must be >= 0 or None, got {self.init_angle_limit}")
+        if self.finger_noise < 0.0 or self.success_radius <= 0.0:
+            raise ValueError("finger_noise must be >= 0 and success_radius > 0")
+
+
+def period_range(period: float | Range) -> Range:
+    """``(min, max)`` of a period given as a float or a range."""
+    if isinstance(period, (tuple, list)):
+        if len(period) != 2:
+            raise ValueError(f"period range must be (min, max), got {period!r}")
+        return float(period[0]), float(period[1])
+    return float(period), float(period)
+
+
+@dataclass(frozen=True)
+class BaodingEnvConfig:
+    """Run-wide options of the Baoding env (not changed by curriculum stages)."""
+
+    # "joints" (the 86-dim MyoSuite layout) or "proprio" (muscle length/velocity/force, 180-dim).
+    observation: str = "joints"
+    # "sigmoid" (MyoSuite: 1/(1+exp(-5(a-0.5)))) or "linear" ((a+1)/2) muscle excitation map.
+    action_mapping: str = "sigmoid"
+    # Threads stepping the physics of the batch (mj_step releases the GIL).
+    physics_threads: int = 1
+    # Physics substeps per control step (0.0025 s each: 40 Hz control).
+    frame_skip: int = 10
+    # Control steps per episode (truncation).
+    episode_steps: int = 200
+    # The hand build (see curriculum_rl_tasks.myohand.HandOptions; defaults: MyoSuite's legacy
+    # hand physics on myo-sim's model). Inertia floor (kg m^2) of every body, None = myo-sim's.
+    hand_inertia_floor: float | None = 1e-4
+    # "legacy" (MyoSuite's skin set, self-collision), "myosim" (as built) or "palm" (palm skins).
+    hand_collision: str = "legacy"
+    # solimp of the hand's collision geoms; None keeps myo-sim's.
+    hand_skin_solimp: tuple[float, ...] | None = LEGACY_SKIN_SOLIMP
+    # Restore the legacy lunate mass (~14.2 g of pruned wrap geometry).
+    hand_lunate_phantom_mass: bool = True
+    # Place the forearm where MyoSuite's legacy hand is (palm tilt, absolute heights).
+    hand_legacy_placement: bool = True
+    # Legacy radius inertia instead of myo-sim's 1e-3 floor.
+    hand_legacy_radius_inertia: bool = True
+    # Legacy thumb-CMC ranges and little-finger DIP axis.
+    hand_legacy_kinematics: bool = True
+
+    def __post_init__(self) -> None:
+        if isinstance(self.hand_skin_solimp, list):  # from YAML / OmegaConf
+            object.__setattr__(self, "hand_skin_solimp", tuple(self.hand_skin_solimp))
+        if self.hand_collision not in COLLISION_MODES:
+            raise ValueError(
+                f"hand_collision must be one of {COLLISION_MODES}, got {self.hand_collision!r}"
+            )
+        if self.observation not in ("joints", "proprio"):
+            raise ValueError(f"observation must be 'joints' or 'proprio', got {self.observation!r}")
+        if self.action_mapping not in ("sigmoid", "linear"):
+            raise ValueError(
+                f"action_mapping must be 'sigmoid' or 'linear', got {self.action_mapping!r}"
+            )
+        if self.physics_threads < 1 or self.frame_skip < 1 or self.episode_steps < 1:
+            raise ValueError("physics_threads, frame_skip and episode_steps must be >= 1")
+
+    @property
+    def hand(self) -> HandOptions:
+        """The :class:`HandOptions` these fields describe."""
+        return HandOptions(
+            inertia_floor=self.hand_inertia_floor,
+            collision=self.hand_collision,
+            skin_solimp=self.hand_skin_solimp,  # type: ignore[arg-type]
+            lunate_phantom_mass=self.hand_lunate_phantom_mass,
+            legacy_placement=self.hand_legacy_placement,
+            legacy_radius_inertia=self.hand_legacy_radius_inertia,
+            legacy_kinematics=self.hand_legacy_kinematics,
+        )
+
+
+# Table 1 of the paper (Phase I: the CCW task, nominal physics, targets starting on the balls).
+PHASE_1 = BaodingParams(
+    period=5.0,
+    task="ccw",
+    init_angle_limit=0.0,
+    x_radius=(0.025, 0.025),
+    y_radius=(0.028, 0.028),
+    ball_mass=(0.043, 0.043),
+    ball_radius=(0.022, 0.022),
+    ball_friction_delta=(0.0, 0.0, 0.0),
+    drop_threshold=1.3,
+    success_radius=0.015,
+)
+
+# Table 1, Phase II: all three tasks, random target start, randomised radii, period and balls.
+PHASE_2 = BaodingParams(
+    period=(4.0, 6.0),
+    task="random",
+    init_angle_limit=None,
+    x_radius=(0.020, 0.030),
+    y_radius=(0.022, 0.032),
+    ball_mass=(0.030, 0.300),
+    ball_radius=(0.018, 0.024),
+    ball_friction_delta=(0.2, 0.001, 2e-5),
+    drop_threshold=1.3,
+    success_radius=0.015,
+)

@@ -1,0 +1,58 @@
+"""Shared helpers for the Baoding tests."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from curriculum_rl_tasks.baoding.env import OBS_LAYOUT, BaodingEnv
+from curriculum_rl_tasks.baoding.model import TARGET_CENTER
+from curriculum_rl_tasks.baoding.params import PHASE_1, BaodingEnvConfig
+
+J = OBS_LAYOUT["joints"]
+# Never-dropping balls, for checks that need whole episodes.
+NO_DROP = dataclasses.replace(PHASE_1, drop_threshold=-1e9)
+
+
+@pytest.fixture
+def make_env():
+    """``make_env(n, params, seed=0, **config)``; closes the envs after the test."""
+    envs = []
+
+    def make(n: int = 2, params=PHASE_1, seed: int = 0, **config) -> BaodingEnv:  # noqa: ANN001
+        env = BaodingEnv(n, params, BaodingEnvConfig(**config), seed=seed)
+        envs.append(env)
+        return env
+
+    yield make
+    for env in envs:
+        env.close()
+
+
+def random_actions(n: int, seed: int = 0):  # noqa: ANN201
+    rng = np.random.default_rng(seed)
+    while True:
+        yield rng.uniform(-1.0, 1.0, (n, 39))
+
+
+def target_local(env: BaodingEnv, obs: np.ndarray, i: int) -> np.ndarray:
+    """The two targets of env ``i``'s observation in its current trapezium frame, ``[2, 3]``."""
+    d = env.sim.datas[i]
+    trap = env.scene.trapezium
+    rot = d.xmat[trap].reshape(3, 3)
+    world = np.stack([obs[i, J["target1_pos"]], obs[i, J["target2_pos"]]]).astype(np.float64)
+    return (world - d.xpos[trap]) @ rot
+
+
+def target_angle(local: np.ndarray, x_radius: float, y_radius: float) -> np.ndarray:
+    """Ellipse angle(s) of target position(s) ``[..., 3]`` in the trapezium frame."""
+    return np.arctan2(
+        (local[..., 1] - TARGET_CENTER[1]) / y_radius, (local[..., 0] - TARGET_CENTER[0]) / x_radius
+    )
+
+
+def wrap(a: np.ndarray | float) -> np.ndarray:
+    """Angle difference wrapped to (-pi, pi]."""
+    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi

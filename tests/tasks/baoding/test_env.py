@@ -1,0 +1,433 @@
+"""BaodingEnv semantics: layout, targets, termination, Equation 1, seeding, params, DR, faults."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from curriculum_rl_tasks import myohand
+from curriculum_rl_tasks.baoding import model as bm
+from curriculum_rl_tasks.baoding.env import OBS_LAYOUT
+from curriculum_rl_tasks.baoding.params import CCW, CW, HOLD, PHASE_1, PHASE_2, START_ANGLE
+
+from curriculum_rl.envs.batched import CONDITION, BatchedEnv, episode_keys
+
+from .conftest import NO_DROP, J, random_actions, target_angle, target_local, wrap
+
+DT = 0.025
+
+
+def test_protocol(make_env) -> None:
+    env = make_env(3)
+    assert isinstance(env, BatchedEnv)
+    assert (env.observation_size, env.action_size, env.max_episode_steps) == (86, 39, 200)
+    assert env.dt == pytest.approx(DT)
+    assert episode_keys(env) == (
+        "episode_return", "episode_length", "unstable", "solved_fraction", "effort", CONDITION
+    )  # fmt: skip
+    obs = env.reset()
+    assert obs.shape == (3, 86) and obs.dtype == np.float32
+    result = env.step(np.zeros((3, 39)))
+    assert set(result.episode) == set(episode_keys(env))
+    assert result.reward.shape == (3,) and result.reward.dtype == np.float32
+
+
+def test_reset_state(make_env) -> None:
+    env = make_env(2)
+    obs = env.reset()
+    assert obs[:, J["hand_qpos"]] == pytest.approx(
+        np.tile(myohand.palm_up_qpos(), (2, 1)), abs=1e-7
+    )
+    assert obs[:, J["ball1_pos"]] == pytest.approx(
+        np.tile(bm.LEGACY_BALL_START[0], (2, 1)), abs=2e-5
+    )
+    assert obs[:, J["ball2_pos"]] == pytest.approx(
+        np.tile(bm.LEGACY_BALL_START[1], (2, 1)), abs=2e-5
+    )
+    for key in ("ball1_vel_dt", "ball2_vel_dt", "act"):
+        assert not obs[:, J[key]].any()
+    # P1 targets start on the balls: both within the success radius.
+    assert np.linalg.norm(obs[:, J["target1_err"]], axis=1).max() < 0.015
+    assert np.linalg.norm(obs[:, J["target2_err"]], axis=1).max() < 0.015
+
+
+def _check_layout(env, obs: np.ndarray, i: int) -> None:  # noqa: ANN001
+    """Every slice of env ``i``'s observation against an independent read of its MjData."""
+    m, d = env.sync_target_sites(i), copy.copy(env.sim.datas[i])
+    mujoco.mj_kinematics(m, d)
+    o = obs[i].astype(np.float64)
+    sc = env.scene
+    tol = dict(abs=2e-6, rel=1e-6)
+    assert o[J["hand_qpos"]] == pytest.approx(d.qpos[:23], **tol)
+    for k, (pos, vel) in enumerate((("ball1_pos", "ball1_vel_dt"), ("ball2_pos", "ball2_vel_dt"))):
+        assert o[J[pos]] == pytest.approx(d.site_xpos[sc.ball_site[k]], **tol)
+        dof = sc.ball_qvel[k]
+        assert o[J[vel]] == pytest.approx(d.qvel[dof : dof + 3] * DT, **tol)
+    t1, t2 = d.site_xpos[sc.target_site[0]], d.site_xpos[sc.target_site[1]]
+    assert o[J["target1_pos"]] == pytest.approx(t1, **tol)
+    assert o[J["target2_pos"]] == pytest.approx(t2, **tol)
+    assert o[J["target1_err"]] == pytest.approx(t1 - d.site_xpos[sc.ball_site[0]], **tol)
+    assert o[J["target2_err"]] == pytest.approx(t2 - d.site_xpos[sc.ball_site[1]], **tol)
+    assert o[J["act"]] == pytest.approx(d.act, **tol)
+
+
+def test_observation_layout(make_env) -> None:
+    assert [(k, s.start, s.stop) for k, s in J.items()] == [
+        ("hand_qpos", 0, 23), ("ball1_pos", 23, 26), ("ball1_vel_dt", 26, 29),
+        ("ball2_pos", 29, 32), ("ball2_vel_dt", 32, 35), ("target1_pos", 35, 38),
+        ("target2_pos", 38, 41), ("target1_err", 41, 44), ("target2_err", 44, 47),
+        ("act", 47, 86),
+    ]  # fmt: skip
+    env = make_env(2)
+    obs = env.reset()
+    _check_layout(env, obs, 0)
+    actions = random_actions(2)
+    for _ in range(4):
+        obs = env.step(next(actions)).observation
+    for i in range(2):
+        _check_layout(env, obs, i)
+    assert obs[:, J["act"]].min() > 0.0  # muscles activated
+
+
+def test_proprio_variant(make_env) -> None:
+    env = make_env(2, observation="proprio")
+    layout = OBS_LAYOUT["proprio"]
+    assert env.observation_size == 180 and layout["act"] == slice(141, 180)
+    env.reset()
+    actions = random_actions(2)
+    for _ in range(3):
+        obs = env.step(next(actions)).observation
+    assert obs.shape == (2, 180)
+    d = copy.copy(env.sim.datas[1])
+    mujoco.mj_forward(env.sim.models[1], d)  # the exact post-step muscle state
+    o = obs[1].astype(np.float64)
+    assert o[layout["muscle_length"]] == pytest.approx(d.actuator_length, rel=1e-6, abs=1e-7)
+    assert o[layout["muscle_velocity"]] == pytest.approx(d.actuator_velocity, rel=1e-5, abs=1e-6)
+    assert o[layout["muscle_force"]] == pytest.approx(d.actuator_force, rel=1e-5, abs=1e-4)
+    joints = OBS_LAYOUT["joints"]
+    for key in ("ball1_pos", "target2_err", "act"):
+        assert layout[key].stop - layout[key].start == joints[key].stop - joints[key].start
+
+
+def test_action_mappings(make_env) -> None:
+    a = np.linspace(-1.0, 1.0, 39)[None].repeat(2, 0)
+    a[1, :3] = (-5.0, 5.0, 0.5)  # out of range: clipped
+    for mapping, want in (
+        ("sigmoid", 1.0 / (1.0 + np.exp(-5.0 * (np.clip(a, -1, 1) - 0.5)))),
+        ("linear", (np.clip(a, -1, 1) + 1.0) / 2.0),
+    ):
+        env = make_env(2, action_mapping=mapping)
+        env.reset()
+        env.step(a)
+        for i in range(2):
+            assert env.sim.datas[i].ctrl == pytest.approx(want[i], rel=1e-12)
+    assert want[1, :3] == pytest.approx([0.0, 1.0, 0.75])  # linear: clipped, then (a + 1) / 2
+
+
+@pytest.mark.parametrize(("task", "sign"), [("ccw", 1.0), ("cw", -1.0), ("hold", 0.0)])
+def test_target_trajectory(make_env, task: str, sign: float) -> None:
+    period = 4.0
+    params = dataclasses.replace(
+        NO_DROP, task=task, period=period, x_radius=(0.02, 0.03), y_radius=(0.022, 0.032),
+        init_angle_limit=None,
+    )  # fmt: skip
+    env = make_env(2, params)
+    obs = env.reset()
+    code = {"ccw": CCW, "cw": CW, "hold": HOLD}[task]
+    theta0 = []
+    radii = []
+    for i in range(2):
+        local = target_local(env, obs, i)
+        # Targets ride on the trapezium frame at z = -0.02, on an ellipse, opposite each other.
+        assert local[:, 2] == pytest.approx([-0.02, -0.02], abs=2e-6)
+        xr, yr = env.x_radius[i], env.y_radius[i]
+        assert 0.02 <= xr <= 0.03 and 0.022 <= yr <= 0.032
+        assert ((local[:, 0] + 0.0125) / xr) ** 2 + ((local[:, 1] + 0.07) / yr) ** 2 == (
+            pytest.approx([1.0, 1.0], abs=1e-3)
+        )
+        ang = target_angle(local, xr, yr)
+        assert wrap(ang[0] - ang[1] - math.pi) == pytest.approx(0.0, abs=1e-3)
+        theta0.append(ang[0])
+        radii.append((xr, yr))
+    actions = random_actions(2)
+    for k in range(1, 201):
+        result = env.step(next(actions))
+        if k in (1, 2, 37, 100, 200):
+            for i in range(2):
+                # Step k shows the target of counter k - 1.
+                want = theta0[i] + sign * 2.0 * math.pi * (k - 1) * DT / period
+                got = target_angle(target_local(env, result.observation, i), *radii[i])
+                assert wrap(got[0] - want) == pytest.approx(0.0, abs=2e-3)
+    assert result.truncated.all() and not result.terminated.any()
+    assert result.episode["episode_length"] == pytest.approx([200, 200])
+    assert result.episode[CONDITION] == pytest.approx([code, code])
+
+
+def test_static_period_holds_the_targets(make_env) -> None:
+    env = make_env(1, dataclasses.replace(NO_DROP, period=math.inf, rsi_probability=1.0))
+    obs = env.reset()
+    start = target_angle(target_local(env, obs, 0), 0.025, 0.028)
+    actions = random_actions(1)
+    for _ in range(10):
+        obs = env.step(next(actions)).observation
+    assert target_angle(target_local(env, obs, 0), 0.025, 0.028) == pytest.approx(start, abs=1e-3)
+
+
+def test_start_angle_rules(make_env) -> None:
+    n = 24
+    limit = 0.3 * math.pi
+    cases = {
+        "limit": dataclasses.replace(PHASE_1, init_angle_limit=limit),
+        "uniform": dataclasses.replace(PHASE_1, init_angle_limit=None),
+        "overlap": dataclasses.replace(PHASE_1, init_angle_limit=None, overlap_probability=1.0),
+        "rsi": dataclasses.replace(PHASE_1, rsi_probability=1.0),
+    }
+    angles = {}
+    for name, params in cases.items():
+        env = make_env(n, params)
+        obs = env.reset()
+        angles[name] = np.array(
+            [target_angle(target_local(env, obs, i), 0.025, 0.028)[0] for i in range(n)]
+        )
+    assert np.abs(wrap(angles["limit"] - START_ANGLE)).max() <= limit + 1e-3
+    assert np.abs(wrap(angles["limit"] - START_ANGLE)).max() > 0.5 * limit
+    assert np.abs(wrap(angles["overlap"] - START_ANGLE)).max() < 1e-3
+    assert np.ptp(np.cos(angles["uniform"])) > 1.5  # spread around the whole ellipse
+    assert np.ptp(np.cos(angles["rsi"])) > 1.5
+
+
+def test_rsi_puts_the_balls_on_the_targets(make_env) -> None:
+    env = make_env(6, dataclasses.replace(PHASE_1, rsi_probability=1.0))
+    obs = env.reset()
+    for b in (1, 2):
+        err = obs[:, J[f"target{b}_err"]]
+        assert np.abs(err[:, :2]).max() < 1e-6  # same x, y
+    # Placed 5 mm clear of the hand (no initial penetration), so they settle onto it.
+    for i in range(6):
+        m, d = env.sim.models[i], env.sim.datas[i]
+        for b in env.scene.ball_geom:
+            gap = min(mujoco.mj_geomDistance(m, d, int(b), int(h), 0.1, None)
+                      for h in env.scene.hand_geoms)  # fmt: skip
+            assert gap == pytest.approx(0.005, abs=2e-4)
+    for _ in range(3):
+        result = env.step(np.full((6, 39), -1.0))
+    assert not result.terminated.any()
+
+
+def test_finger_noise(make_env) -> None:
+    env = make_env(8, dataclasses.replace(PHASE_1, finger_noise=1.0))
+    q = env.reset()[:, J["hand_qpos"]].astype(np.float64)
+    thumb, fingers = [4, 5, 6], [7, 9, 10, 11, 13, 14, 15, 17, 18, 19, 21, 22]
+    assert np.abs(q[:, thumb]).max() <= math.radians(10) + 1e-6
+    assert q[:, fingers].min() >= 0.0 and q[:, fingers].max() <= math.radians(30) + 1e-6
+    assert np.abs(q[:, thumb]).max() > math.radians(5) and q[:, fingers].max() > math.radians(20)
+    others = [i for i in range(1, 23) if i not in thumb + fingers]
+    assert not q[:, others].any() and q[:, 0] == pytest.approx(-1.57)
+
+
+def test_drop_terminates(make_env) -> None:
+    env = make_env(4)
+    env.reset()
+    actions = random_actions(4)
+    ended = np.zeros(4, dtype=bool)
+    for _ in range(80):
+        r = env.step(next(actions))
+        z = np.minimum(r.observation[:, 25], r.observation[:, 31])
+        running = ~ended
+        assert (r.terminated[running] == (z[running] < 1.3)).all()
+        assert not r.truncated.any()
+        ended |= r.terminated
+        if ended.all():
+            break
+    assert ended.all()
+
+
+def test_reward_terms(make_env) -> None:
+    params = dataclasses.replace(PHASE_1, weight_act_reg=0.7, weight_pos_dist_2=2.0)
+    env = make_env(4, params)
+    env.reset()
+    actions = random_actions(4)
+    for _ in range(6):
+        r = env.step(next(actions))
+        o = r.observation.astype(np.float64)
+        d1 = np.linalg.norm(o[:, J["target1_err"]], axis=1)
+        d2 = np.linalg.norm(o[:, J["target2_err"]], axis=1)
+        alive = np.minimum(o[:, 25], o[:, 31]) >= 1.3
+        solved = (d1 < 0.015) & (d2 < 0.015) & alive
+        act = np.linalg.norm(o[:, J["act"]], axis=1) / 39
+        want = -d1 - 2.0 * d2 + alive + 5.0 * solved - 0.7 * act
+        assert r.reward == pytest.approx(want, abs=1e-5)
+
+
+def test_solved_fraction_is_equation_1(make_env) -> None:
+    # Huge success radius: every step solved while the balls are up.
+    params = dataclasses.replace(NO_DROP, success_radius=10.0)
+    env = make_env(2, params)
+    env.reset()
+    actions = random_actions(2)
+    rewards, effort = [], []
+    for _ in range(200):
+        r = env.step(next(actions))
+        rewards.append(r.reward)
+        effort.append(np.linalg.norm(r.observation[:, J["act"]].astype(np.float64), axis=1) / 39)
+    assert r.truncated.all()
+    assert r.episode["solved_fraction"] == pytest.approx([1.0, 1.0])
+    assert r.episode["episode_return"] == pytest.approx(np.sum(rewards, axis=0), rel=1e-6)
+    assert r.episode["effort"] == pytest.approx(np.mean(effort, axis=0), rel=1e-5)
+    assert r.episode["unstable"] == pytest.approx([0.0, 0.0])
+
+
+def test_early_drop_counts_remaining_steps_unsolved(make_env) -> None:
+    env = make_env(3, dataclasses.replace(PHASE_1, success_radius=10.0))
+    env.reset()
+    actions = random_actions(3)
+    lengths = {}
+    while len(lengths) < 3:
+        r = env.step(next(actions))
+        for i in np.flatnonzero(r.terminated):
+            if i not in lengths:
+                lengths[i] = int(r.episode["episode_length"][i])
+                # Solved on every step but the drop step; the steps never played count as 0.
+                assert r.episode["solved_fraction"][i] == pytest.approx((lengths[i] - 1) / 200)
+    assert max(lengths.values()) < 100
+
+
+def test_done_envs_stay_frozen(make_env) -> None:
+    env = make_env(2, dataclasses.replace(PHASE_1, drop_threshold=10.0))  # drops at once
+    env.reset()
+    first = env.step(np.zeros((2, 39)))
+    assert first.terminated.all() and first.episode["episode_length"] == pytest.approx([1, 1])
+    again = env.step(np.ones((2, 39)))
+    assert np.array_equal(again.observation, first.observation)
+    assert not again.reward.any() and again.terminated.all()
+    assert again.episode["episode_length"] == pytest.approx([1, 1])
+    env.reset(np.array([True, False]))
+    third = env.step(np.zeros((2, 39)))
+    assert third.episode["episode_length"] == pytest.approx([1, 1])  # env 0 restarted
+    assert np.array_equal(third.observation[1], first.observation[1])
+
+
+def test_seeding_is_deterministic(make_env) -> None:
+    params = dataclasses.replace(PHASE_2, rsi_probability=0.5, finger_noise=0.5)
+
+    def rollout(env) -> np.ndarray:  # noqa: ANN001
+        out = [env.reset()]
+        actions = random_actions(env.num_envs, seed=7)
+        for _ in range(25):
+            r = env.step(next(actions))
+            out.append(r.observation)
+            done = r.terminated | r.truncated
+            if done.any():
+                out.append(env.reset(done))
+        return np.stack(out)
+
+    a = rollout(make_env(4, params, seed=3))
+    b = rollout(make_env(4, params, seed=3, physics_threads=2))
+    c = rollout(make_env(4, params, seed=4))
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+    reseeded = make_env(4, params, seed=99)
+    reseeded.seed(3)
+    assert np.array_equal(rollout(reseeded), a)
+
+
+def test_set_params_applies_at_next_reset_only(make_env) -> None:
+    env = make_env(2, dataclasses.replace(NO_DROP, period=2.0))
+    obs = env.reset()
+    start = [target_angle(target_local(env, obs, i), 0.025, 0.028)[0] for i in range(2)]
+    env.set_params(dataclasses.replace(NO_DROP, task="hold", x_radius=(0.03, 0.03)))
+    actions = random_actions(2)
+    for _ in range(10):
+        obs = env.step(next(actions)).observation
+    for i in range(2):  # still the old episode: rotating, old radius
+        assert env.params[i].task == "ccw" and env.x_radius[i] == 0.025
+        got = target_angle(target_local(env, obs, i), 0.025, 0.028)[0]
+        assert wrap(got - start[i] - 2 * math.pi * 9 * DT / 2.0) == pytest.approx(0, abs=2e-3)
+    obs = env.reset(np.array([False, True]))
+    assert env.params[0].task == "ccw" and env.params[1].task == "hold"
+    assert env.x_radius[1] == 0.03 and env.condition[1] == HOLD
+    held = target_angle(target_local(env, obs, 1), 0.03, 0.028)[0]
+    for _ in range(5):
+        obs = env.step(next(actions)).observation
+    assert target_angle(target_local(env, obs, 1), 0.03, 0.028)[0] == pytest.approx(held, abs=1e-3)
+    with pytest.raises(TypeError):
+        env.set_params({"task": "hold"})
+
+
+def test_random_task_draws_all_conditions(make_env) -> None:
+    env = make_env(30, dataclasses.replace(PHASE_1, task="random"))
+    env.reset()
+    counts = np.bincount(env.condition, minlength=3)
+    assert (counts >= 4).all()
+    r = env.step(np.zeros((30, 39)))
+    assert r.episode[CONDITION] == pytest.approx(env.condition)
+
+
+def test_domain_randomisation_is_consistent(make_env) -> None:
+    env = make_env(2, PHASE_2)
+    env.reset()
+    spec = bm.build_baoding_spec()
+    for i in range(2):
+        m = env.sim.models[i]
+        assert m is not env.sim.base_model  # a private copy
+        for b, name in enumerate(bm.BALL_NAMES):
+            radius, mass, *friction = env.ball_physics[i, b]
+            assert 0.018 <= radius <= 0.024 and 0.03 <= mass <= 0.3
+            assert (np.abs(np.array(friction) - (1.0, 0.005, 1e-4)) <= (0.2, 0.001, 2e-5)).all()
+            geom = spec.geom(name)
+            geom.size, geom.mass, geom.friction = [radius, 0.0, 0.0], mass, friction
+        fresh = myohand.compile_spec(spec)
+        for field in ("geom_size", "geom_rbound", "geom_aabb", "geom_friction", "body_mass",
+                      "body_inertia", "body_invweight0", "dof_invweight0", "dof_M0",
+                      "body_subtreemass", "bvh_aabb"):  # fmt: skip
+            assert np.allclose(getattr(m, field), getattr(fresh, field), rtol=1e-9, atol=1e-12)
+        assert m.stat.meaninertia == pytest.approx(fresh.stat.meaninertia, rel=1e-12)
+    # Nominal-physics envs share the base model.
+    env1 = make_env(2, PHASE_1)
+    env1.reset()
+    assert all(m is env1.sim.base_model for m in env1.sim.models)
+
+
+def test_instability_ends_only_that_episode(make_env) -> None:
+    env = make_env(2)
+    env.reset()
+    before = env.step(np.zeros((2, 39))).observation
+    env.sim.datas[0].qvel[0] = np.nan  # blow up env 0
+    r = env.step(np.zeros((2, 39)))
+    assert r.terminated.tolist() == [True, False]
+    assert r.episode["unstable"].tolist() == [1.0, 0.0]
+    assert np.isfinite(r.observation).all()
+    assert np.array_equal(r.observation[0], before[0])  # the last good observation
+    assert r.reward[0] == 0.0
+    # A fresh episode is fine again.
+    env.reset(np.array([True, False]))
+    r = env.step(np.zeros((2, 39)))
+    assert not r.terminated[0] and r.episode["unstable"][0] == 0.0
+
+
+def test_recordable_env(make_env) -> None:
+    from curriculum_rl.envs.batched import RecordableEnv
+
+    env = make_env(3, PHASE_2)
+    assert isinstance(env, RecordableEnv)
+    env.reset()
+    r = env.step(next(random_actions(3)))
+    rec = env.step_record()
+    assert rec["qpos"].shape == (3, 23) and rec["ctrl"].shape == (3, 39)
+    assert rec["qpos"] == pytest.approx(r.observation[:, J["hand_qpos"]], abs=1e-6)
+    assert rec["muscle_act"] == pytest.approx(r.observation[:, J["act"]], abs=1e-6)
+    assert rec["ctrl"][0] == pytest.approx(env.sim.datas[0].ctrl)
+    weights = np.array([1.0, 1.0, 1.0, 5.0, 0.0])
+    terms = np.stack(
+        [rec[f"reward/{t}"] for t in ("pos_dist_1", "pos_dist_2", "alive", "solved", "act_reg")], 1
+    )
+    assert terms @ weights == pytest.approx(r.reward, abs=1e-5)
+    ep = env.episode_record()
+    assert ep[CONDITION] == pytest.approx(env.condition)
+    assert ((ep["mass_1"] >= 0.03) & (ep["mass_1"] <= 0.3)).all()
+    assert ((ep["period"] >= 4.0) & (ep["period"] <= 6.0)).all()
+    assert {"size_2", "friction_2_0", "x_radius", "y_radius", "start_angle"} <= set(ep)
