@@ -64,3 +64,50 @@ class GymTaskEnv(gym.Env):
 
     def close(self) -> None:
         self.batched.close()
+
+
+def make_gym_env(
+    task: str,
+    variant: str,
+    render_mode: str | None = None,
+    env_config: dict[str, Any] | None = None,
+    seed: int = 0,
+) -> GymTaskEnv:
+    """A single env of ``task`` with the params of one of its variants (a gymnasium entry point).
+
+    Args:
+        task: installed task name.
+        variant: one of the plugin's ``variants`` (e.g. ``P1``).
+        render_mode: ``None`` or ``"rgb_array"`` (needs the plugin's renderer).
+        env_config: overrides of the task's env config (as ``task.env.*``).
+        seed: initial seed (``reset(seed=...)`` re-seeds).
+    """
+    from curriculum_rl.build import resolve_env_config
+    from curriculum_rl.registry import load_task
+
+    plugin = load_task(task)
+    if variant not in plugin.variants:
+        raise ValueError(
+            f"task {task!r} has no variant {variant!r}; variants: {', '.join(plugin.variants)}"
+        )
+    params = plugin.variants[variant]
+    config = resolve_env_config(plugin, env_config or {})
+    render = None
+    if plugin.render is not None:
+        render = lambda env: plugin.render(env, 0)  # noqa: E731
+    return GymTaskEnv(
+        lambda n: plugin.make_env(n, params, config, seed), render_fn=render,
+        render_mode=render_mode,
+    )
+
+
+def register_gym_ids(task: str, ids: dict[str, str]) -> None:
+    """Register gymnasium ids (id -> variant) of a task; called on import of its package."""
+    for env_id, variant in ids.items():
+        if env_id not in gym.registry:
+            gym.register(
+                env_id,
+                entry_point="curriculum_rl.envs.gym_adapter:make_gym_env",
+                kwargs={"task": task, "variant": variant},
+                disable_env_checker=False,
+            )

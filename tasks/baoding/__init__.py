@@ -1,6 +1,7 @@
 """Baoding balls (MyoChallenge 2022) on myo-sim's MyoHand, as a batched environment.
 
-Importing this package is cheap: nothing is compiled until an env is built. The pieces live in
+Importing this package is cheap: nothing is compiled until an env is built; it registers the
+gymnasium ids ``curriculum_rl/BaodingP1-v0`` and ``curriculum_rl/BaodingP2-v0``. The pieces live in
 
 * :mod:`.params` -- :class:`BaodingParams` (curriculum knobs), :class:`BaodingEnvConfig`
   (run-wide options), the Table 1 presets :data:`PHASE_1` / :data:`PHASE_2`;
@@ -11,6 +12,15 @@ Importing this package is cheap: nothing is compiled until an env is built. The 
 from __future__ import annotations
 
 from typing import Any
+
+from curriculum_rl.envs.gym_adapter import register_gym_ids
+
+# gymnasium.make("curriculum_rl/BaodingP1-v0") after importing this package.
+GYM_IDS = {
+    "curriculum_rl/BaodingP1-v0": "P1",
+    "curriculum_rl/BaodingP2-v0": "P2",
+}
+register_gym_ids("baoding", GYM_IDS)
 
 _EXPORTS = {
     "BaodingParams": "params",
