@@ -84,6 +84,14 @@ def open_subtrees(overrides: list[str]) -> list[str]:
     return out
 
 
+def _overrides_of(argv: list[str]) -> list[str]:
+    """The overrides among Hydra's command-line arguments (flags such as ``--cfg job`` removed)."""
+    from hydra._internal.utils import get_args_parser
+
+    args, _ = get_args_parser().parse_known_args(argv)
+    return list(args.overrides)
+
+
 def print_tasks() -> None:
     """Print the installed tasks with their curricula."""
     for name in list_tasks():
@@ -123,7 +131,7 @@ def main(argv: list[str] | None = None) -> None:
         print_tasks()
         return
     try:
-        check_override_keys([a for a in argv if not a.startswith("-")])
+        check_override_keys(_overrides_of(argv))
     except ConfigError as exc:
         print(f"curriculum-rl: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None

@@ -186,7 +186,8 @@ class Config:
     total_frames: int = 300_000_000
     # Run directory (defaults to Hydra's output directory).
     run_dir: str | None = None
-    # Continue a run: a run directory (its latest checkpoint) or a checkpoint file.
+    # Continue a run: a run directory (its latest checkpoint) or a checkpoint file; `auto`
+    # continues run_dir if it holds a checkpoint and starts fresh otherwise (SLURM requeues).
     resume: str | None = None
     # Torch device of the learner.
     device: str = "cpu"

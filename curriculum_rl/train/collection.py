@@ -90,6 +90,8 @@ class ExperienceCollector:
                 policy,
                 frames_per_batch=frames,
                 total_frames=-1,
+                # Same device everywhere: no per-step TensorDict copies between devices.
+                device="cpu",
                 track_traj_ids=False,
                 trust_policy=True,
             )
@@ -114,6 +116,7 @@ class ExperienceCollector:
                 frames_per_batch=frames,
                 total_frames=-1,
                 cat_results=0,
+                device="cpu",
                 trust_policy=True,
                 use_buffers=True,
             )

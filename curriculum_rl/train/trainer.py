@@ -32,6 +32,7 @@ from curriculum_rl.registry import TaskPlugin, load_task
 from curriculum_rl.train.checkpoint import (
     CheckpointError,
     checkpoint_path,
+    list_checkpoints,
     load_checkpoint,
     prune_checkpoints,
     rng_state,
@@ -109,8 +110,11 @@ class Trainer:
         self._check_batch_shapes(self.curriculum.algo_settings(self.base_algo))
         self.counters = Counters()
         self.resume_payload = None
-        if cfg.get("resume"):
-            path, self.resume_payload = load_checkpoint(cfg.resume)
+        resume = cfg.get("resume")
+        if resume == "auto":  # continue this run directory if it has a checkpoint (requeues)
+            resume = str(self.run.root) if list_checkpoints(self.run.checkpoints) else None
+        if resume:
+            path, self.resume_payload = load_checkpoint(resume)
             self._check_resume_compatible(path, self.resume_payload)
         self._seed(int(cfg.seed))
         probe = self.plugin.make_env(1, self.curriculum.stage.params, self.env_config, 0)

@@ -130,3 +130,20 @@ def test_the_console_script_works_after_a_non_editable_install_from_any_director
     out = run_cli("--list-tasks", cwd=elsewhere, env=env, cmd=[sys.executable, str(script)])
     assert "baoding" in out.stdout
     shutil.rmtree(target)
+
+
+def test_parallel_multirun_with_the_joblib_launcher(tmp_path):
+    require_pointmass()
+    out = run_cli("-m", "hydra/launcher=local_parallel", "task=pointmass",
+                  "curriculum=distance,none", *TINY, "total_frames=800",
+                  f"hydra.sweep.dir={tmp_path / 'sweep'}")
+    assert "Joblib" in out.stdout + out.stderr or "joblib" in (tmp_path / "sweep" / "multirun.yaml").read_text()
+    runs = [p for p in (tmp_path / "sweep").iterdir() if p.is_dir()]
+    assert len(runs) == 2 and all((r / "timeline.csv").exists() for r in runs)
+
+
+def test_the_slurm_launcher_preset_composes():
+    require_pointmass()
+    out = run_cli("hydra/launcher=slurm", "task=pointmass", "hydra.launcher.partition=cpu",
+                  "--cfg", "hydra")
+    assert "submitit_folder" in out.stdout and "partition: cpu" in out.stdout

@@ -128,3 +128,12 @@ def test_timeline_reports_the_promoting_metric(tmp_path):
     assert result.curriculum_finished and len(rows) == 3
     assert all(r["metric"] == "eval/solved_fraction" for r in rows)
     assert json.loads(json.dumps(rows))[0]["reason"].startswith("eval/solved_fraction")
+
+
+def test_resume_auto_starts_fresh_then_continues_the_run_directory(faulty, tmp_path):
+    run = tmp_path / "run"
+    first = train(faulty_cfg("total_frames=1600", "resume=auto"), run)
+    assert first.frames == 1600
+    second = train(faulty_cfg("total_frames=2400", "resume=auto"), run)
+    assert second.frames == 2400
+    assert [e["event"] for e in load_events(run / "events.jsonl")].count("resume") == 1
