@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -65,6 +66,51 @@ def load_policy(checkpoint: str | Path) -> tuple[Path, dict[str, Any], Any, Any]
     return path, payload, actor, critic
 
 
+@dataclass
+class CheckpointContext:
+    """A checkpoint with what it takes to run its policy on its task again.
+
+    Attributes:
+        path: the checkpoint file.
+        payload: its contents (``payload["config"]`` is the run's resolved config).
+        actor, critic: the rebuilt networks (eval mode).
+        plugin: the task plugin the run trained on.
+        env_config: the run's env config (``task.env`` applied).
+        curriculum: the run's curriculum, restored to the checkpoint's state.
+    """
+
+    path: Path
+    payload: dict[str, Any]
+    actor: Any
+    critic: Any
+    plugin: Any
+    env_config: Any
+    curriculum: Any
+
+    @property
+    def task(self) -> str:
+        return str(self.payload["config"]["task"]["name"])
+
+    def variant(self, on: str) -> tuple[str, Any]:
+        """``(label, params)`` of a variant, stage name or index, ``current`` or ``last``."""
+        return resolve_variant(self.plugin, self.curriculum, str(on))
+
+    def make_env(self, num_envs: int, params: Any, seed: int) -> Any:
+        """A fresh env of the task with the run's env config."""
+        return self.plugin.make_env(int(num_envs), params, self.env_config, int(seed))
+
+
+def load_checkpoint_context(checkpoint: str | Path) -> CheckpointContext:
+    """Load a checkpoint (file or run directory) with its policy, task, env config, curriculum."""
+    path, payload, actor, critic = load_policy(checkpoint)
+    saved = OmegaConf.create(payload["config"])
+    plugin = load_task(saved.task.name)
+    env_config = resolve_env_config(plugin, saved.task.get("env"))
+    curriculum = build_curriculum(plugin, saved.curriculum)
+    curriculum.load_state_dict(payload["curriculum"])
+    return CheckpointContext(path, payload, actor, critic, plugin, env_config, curriculum)
+
+
 def evaluate_command(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     """Evaluate a checkpoint on a variant; print mean ± SEM overall and per condition."""
     from curriculum_rl.train.evaluation import EvalResult, run_episodes
@@ -73,18 +119,14 @@ def evaluate_command(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     target = e.checkpoint or cfg.get("resume")
     if not target:
         raise ConfigError("mode=eval needs evaluate.checkpoint=<checkpoint file or run directory>")
-    path, payload, actor, _ = load_policy(target)
-    saved = OmegaConf.create(payload["config"])
-    if saved.task.name != cfg.task.name:
+    ctx = load_checkpoint_context(target)
+    path, actor, plugin, env_config = ctx.path, ctx.actor, ctx.plugin, ctx.env_config
+    if ctx.task != cfg.task.name:
         raise ConfigError(
-            f"checkpoint {path} was trained on task {saved.task.name!r}, not {cfg.task.name!r}"
+            f"checkpoint {path} was trained on task {ctx.task!r}, not {cfg.task.name!r}"
         )
-    plugin = load_task(saved.task.name)
-    env_config = resolve_env_config(plugin, saved.task.get("env"))
-    curriculum = build_curriculum(plugin, saved.curriculum)
-    curriculum.load_state_dict(payload["curriculum"])
-    label, params = resolve_variant(plugin, curriculum, str(e.on))
-    env = plugin.make_env(int(e.num_envs), params, env_config, int(e.seed))
+    label, params = ctx.variant(str(e.on))
+    env = ctx.make_env(int(e.num_envs), params, int(e.seed))
     torch.set_num_threads(1)
     try:
         env.set_params(params)
@@ -177,4 +219,13 @@ def _write_video(frames: list[np.ndarray], out: Path, fps: int) -> Path:
     return result
 
 
-__all__ = ["evaluate_command", "load_policy", "record_video", "show", "to_container", "train_command"]
+__all__ = [
+    "CheckpointContext",
+    "evaluate_command",
+    "load_checkpoint_context",
+    "load_policy",
+    "record_video",
+    "show",
+    "to_container",
+    "train_command",
+]

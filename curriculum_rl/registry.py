@@ -70,6 +70,9 @@ class TaskPlugin:
         condition_names: names of the values of the episode statistic ``condition`` (e.g.
             ``("hold", "cw", "ccw")``); evaluation then also reports each metric per condition.
         render: optional ``render(env, index) -> RGB array`` for videos.
+        recording_presets: named rollout recordings for ``curriculum-rl-analyze record --preset``:
+            each a sequence of ``(variant, episodes)`` pairs recorded into one dataset (e.g.
+            ``{"sv": (("SV_cw", 500), ("SV_ccw", 500))}``); see ``curriculum_rl.analysis.presets``.
         config_dir: a directory with Hydra configs (``task/<name>.yaml``, ``curriculum/*.yaml``,
             ``task_curriculum/<name>_<curriculum>.yaml``); ``None`` if the plugin has none.
     """
@@ -87,6 +90,7 @@ class TaskPlugin:
     condition_names: tuple[str, ...] = ()
     render: Callable[..., Any] | None = None
     config_dir: Path | None = None
+    recording_presets: Mapping[str, Sequence[tuple[str, int]]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not dataclasses.is_dataclass(self.params_type):

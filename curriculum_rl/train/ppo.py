@@ -49,6 +49,15 @@ _LOGGED = (
 )
 
 
+def _adam(params: list[torch.nn.Parameter], lr: float, eps: float) -> torch.optim.Adam:
+    """Adam with the fused kernel where available: on the CPU it is ~9x faster than the default
+    per-tensor loop, which otherwise dominates small-minibatch updates."""
+    try:
+        return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
+    except (RuntimeError, TypeError, ValueError):
+        return torch.optim.Adam(params, lr=lr, eps=eps)
+
+
 class PPO:
     """LSTM-PPO updates with settings that stages may change (see ``Stage.algo``).
 
@@ -79,7 +88,7 @@ class PPO:
             value_network=None,
         )
         self.parameters = [*actor.parameters(), *critic.parameters()]
-        self.optimizer = torch.optim.Adam(
+        self.optimizer = _adam(
             self.parameters, lr=float(settings["lr"]), eps=float(settings.get("adam_eps", 1e-5))
         )
         self.settings: dict[str, Any] = {}

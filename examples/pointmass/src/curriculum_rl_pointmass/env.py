@@ -6,6 +6,12 @@ and the target's offset; the reward is the negative distance plus a bonus inside
 radius. ``solved_fraction`` is the fraction of the episode's steps spent inside that radius
 (counting all ``episode_steps``, as Baoding's Equation 1 does), so far targets are harder: the
 point must cross more distance first, and overshoot is easier.
+
+For rollout datasets (``curriculum_rl.analysis``) the env is a ``RecordableEnv``:
+:meth:`PointMassEnv.step_record` gives ``qpos`` (position), ``qvel`` (velocity), ``ctrl`` (the
+clipped action, the force command), and the reward terms ``reward/distance`` and
+``reward/solved``; :meth:`PointMassEnv.episode_record` gives the episode's target
+(``target_distance``, ``target_angle``, ``target_x``, ``target_y``) and ``success_radius``.
 """
 
 from __future__ import annotations
@@ -65,6 +71,10 @@ class PointMassEnv:
         self.pos = np.zeros((n, 2))
         self.vel = np.zeros((n, 2))
         self.target = np.zeros((n, 2))
+        self.angle = np.zeros(n)
+        self.last_ctrl = np.zeros((n, 2))
+        self.last_distance = np.zeros(n)
+        self.last_solved = np.zeros(n)
         self.radius = np.full(n, self._pending.success_radius)
         self.bonus = np.full(n, self._pending.solved_bonus)
         self.steps = np.zeros(n, dtype=np.int64)
@@ -83,6 +93,7 @@ class PointMassEnv:
         p = self._pending
         angle = self._rng.uniform(-np.pi, np.pi, size=idx.size)
         self.target[idx] = p.target_distance * np.stack([np.cos(angle), np.sin(angle)], -1)
+        self.angle[idx] = angle
         self.pos[idx] = 0.0
         self.vel[idx] = 0.0
         self.radius[idx] = p.success_radius
@@ -100,6 +111,7 @@ class PointMassEnv:
         dist = np.linalg.norm(self.target - self.pos, axis=-1)
         solved = dist < self.radius
         reward = -dist + self.bonus * solved
+        self.last_ctrl, self.last_distance, self.last_solved = a, dist, self.bonus * solved
         self.steps += 1
         self.ret += reward
         self.solved_steps += solved
@@ -113,6 +125,26 @@ class PointMassEnv:
             "final_distance": dist,
         }
         return StepResult(self._obs(), reward.astype(np.float32), terminated, truncated, episode)
+
+    def step_record(self) -> dict[str, np.ndarray]:
+        """Per-step quantities of the last step (``RecordableEnv``)."""
+        return {
+            "qpos": self.pos.copy(),
+            "qvel": self.vel.copy(),
+            "ctrl": self.last_ctrl.copy(),
+            "reward/distance": -self.last_distance,
+            "reward/solved": self.last_solved.copy(),
+        }
+
+    def episode_record(self) -> dict[str, np.ndarray]:
+        """Task parameters of the running episodes (``RecordableEnv``)."""
+        return {
+            "target_distance": np.linalg.norm(self.target, axis=-1),
+            "target_angle": self.angle.copy(),
+            "target_x": self.target[:, 0].copy(),
+            "target_y": self.target[:, 1].copy(),
+            "success_radius": self.radius.copy(),
+        }
 
     def _obs(self) -> np.ndarray:
         return np.concatenate([self.pos, self.vel, self.target - self.pos], -1).astype(np.float32)

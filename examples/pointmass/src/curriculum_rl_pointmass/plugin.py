@@ -25,6 +25,11 @@ PLUGIN = TaskPlugin(
         "none": curricula.none,
     },
     default_curriculum="distance",
-    variants={"far": PointMassParams(target_distance=1.0)},
+    variants={
+        "far": PointMassParams(target_distance=1.0),
+        "near": PointMassParams(target_distance=0.5),
+    },
+    # Rollout datasets for curriculum-rl-analyze: both distances in one file.
+    recording_presets={"near_far": (("near", 50), ("far", 50))},
     config_dir=Path(__file__).parent / "conf",
 )

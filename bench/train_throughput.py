@@ -1,0 +1,273 @@
+"""End-to-end training throughput on Baoding's first SDS stage, against its limits and sb3-contrib.
+
+Each measurement runs in its own subprocess (so peak memory is its own), one after the other in
+one invocation, and the ratios are computed from that same run:
+
+* **ours**: the production trainer (`curriculum_rl.train.trainer.train`, evaluation off) for a
+  few batches; collection, update and end-to-end frames/s from its own ``time/*`` metrics,
+  first batch discarded;
+* **sb3**: sb3-contrib ``RecurrentPPO`` on the same env through gymnasium
+  (``curriculum_rl/BaodingP1-v0`` with the first stage's params, ``DummyVecEnv`` of 16 envs —
+  on 2 cores faster than 16 subprocesses — and ``VecNormalize`` as in the reference), the same
+  PPO settings and networks; collection and update timed around its ``collect_rollouts`` and
+  ``train``;
+* **update limit**: raw PyTorch forward + backward + fused Adam of the same LSTM actor and
+  critic on the same minibatch shapes (no episode resets, no TensorDicts), as frames/s at the
+  setting's epochs;
+* **physics limit**: raw ``mj_step`` of the same 16 envs and physics threads, as control
+  steps/s (mj_step/s ÷ frame skip), with resets at the random policy's episode length.
+
+Settings: **(a)** the paper's Table 2 (16 envs × 128 steps, minibatch 32 = sequences of 32,
+10 epochs, LSTM 256 actor and critic); **(b)** our throughput preset ``algo=throughput``
+(minibatches of 8 whole env rows × 128 steps = 1,024 frames).
+
+Usage::
+
+    python bench/train_throughput.py                 # everything (needs pip install sb3-contrib)
+    python bench/train_throughput.py --skip-sb3 --batches 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+SETTINGS = {
+    "a": {"minibatch": 32, "seq": 32, "label": "Table 2: minibatch 32 (1x32), 10 epochs"},
+    "b": {"minibatch": 1024, "seq": 128, "label": "throughput: minibatch 1024 (8x128), 10 epochs"},
+}
+NUM_ENVS, STEPS, EPOCHS = 16, 128, 10
+
+
+def peak_rss_gb() -> float:
+    """This process's peak resident memory (VmHWM), GB."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024**2
+    return float("nan")
+
+
+def _emit(result: dict) -> None:
+    result["peak_rss_gb"] = peak_rss_gb()
+    print("RESULT " + json.dumps(result))
+
+
+# --------------------------------------------------------------------------- measurements
+def measure_ours(setting: str, batches: int, physics_threads: int) -> None:
+    import torch
+
+    torch.set_num_threads(1)
+    sys.path.insert(0, str(HERE.parent / "tests"))
+    from helpers import compose  # the config the CLI would build
+
+    from curriculum_rl.train.run_dir import read_metrics
+    from curriculum_rl.train.trainer import train
+
+    s = SETTINGS[setting]
+    frames = NUM_ENVS * STEPS
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = compose([
+            "task=baoding", "curriculum=sds", "eval.every_frames=0", "logger.progress=false",
+            "logger.plot=false", f"checkpoint.every_frames={10**12}",
+            f"collector.num_envs={NUM_ENVS}", f"algo.steps_per_env={STEPS}",
+            f"algo.minibatch_size={s['minibatch']}", f"algo.sequence_length={s['seq']}",
+            f"algo.epochs={EPOCHS}", f"total_frames={frames * batches}",
+            f"task.env.physics_threads={physics_threads}",
+        ])
+        train(cfg, Path(tmp) / "run")
+        m = read_metrics(Path(tmp) / "run" / "metrics.csv")
+    skip = 1  # the first batch pays for warm-up
+    collect = [v for _, v in m["time/collect_fps"][skip:]]
+    update = [v for _, v in m["time/update_fps"][skip:]]
+    n = len(collect)
+    t_c = sum(frames / v for v in collect)
+    t_u = sum(frames / v for v in update)
+    _emit({"collect_fps": n * frames / t_c, "update_fps": n * frames / t_u,
+           "e2e_fps": n * frames / (t_c + t_u), "batches": n})
+
+
+def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
+    import numpy as np
+    import torch
+
+    torch.set_num_threads(1)
+    try:
+        from sb3_contrib import RecurrentPPO
+        from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    except ImportError:
+        _emit({"error": "sb3-contrib is not installed (pip install 'curriculum-rl[bench]')"})
+        return
+    import curriculum_rl_tasks.baoding  # noqa: F401  (registers the gymnasium ids)
+    from curriculum_rl.envs.gym_adapter import GymTaskEnv
+    from curriculum_rl_tasks.baoding.curricula import sds
+    from curriculum_rl_tasks.baoding.env import make_env
+    from curriculum_rl_tasks.baoding.params import BaodingEnvConfig
+
+    params = sds()[0].params
+    config = BaodingEnvConfig(physics_threads=1)
+
+    def one(i: int):
+        return lambda: GymTaskEnv(lambda n: make_env(n, params, config, 1000 + i))
+
+    venv = VecNormalize(DummyVecEnv([one(i) for i in range(NUM_ENVS)]), gamma=0.99)
+    s = SETTINGS[setting]
+    model = RecurrentPPO(
+        "MlpLstmPolicy", venv, n_steps=STEPS, batch_size=s["minibatch"], n_epochs=EPOCHS,
+        learning_rate=2.55673e-5, gamma=0.99, gae_lambda=0.9, clip_range=0.3,
+        ent_coef=3.62109e-6, vf_coef=0.835671, max_grad_norm=0.7, verbose=0, device="cpu",
+        policy_kwargs={"lstm_hidden_size": 256, "enable_critic_lstm": True,
+                       "net_arch": {"pi": [256, 256], "vf": [256, 256]},
+                       "log_std_init": -2.0, "ortho_init": False},
+    )
+    times = {"collect": [], "train": []}
+    for name in ("collect_rollouts", "train"):
+        original = getattr(model, name)
+
+        def timed(*a, _f=original, _k="collect" if name == "collect_rollouts" else "train", **k):
+            t = time.perf_counter()
+            out = _f(*a, **k)
+            times[_k].append(time.perf_counter() - t)
+            return out
+
+        setattr(model, name, timed)
+    model.learn(total_timesteps=NUM_ENVS * STEPS * batches)
+    frames = NUM_ENVS * STEPS
+    t_c, t_u = sum(times["collect"][1:]), sum(times["train"][1:])
+    n = len(times["train"][1:])
+    _emit({"collect_fps": len(times["collect"][1:]) * frames / t_c, "update_fps": n * frames / t_u,
+           "e2e_fps": n * frames / (t_c + t_u), "batches": n,
+           "note": f"{np.mean(times['train'][1:]):.1f} s per update"})
+
+
+def measure_update_limit(setting: str, repeats: int) -> None:
+    import torch
+    from torch import nn
+
+    torch.set_num_threads(1)
+    s = SETTINGS[setting]
+    rows, length = s["minibatch"] // s["seq"], s["seq"]
+
+    def net(out: int) -> nn.ModuleDict:
+        return nn.ModuleDict({"lstm": nn.LSTM(86, 256, batch_first=True), "mlp": nn.Sequential(
+            nn.Linear(256, 256), nn.ReLU(), nn.Linear(256, 256), nn.ReLU(), nn.Linear(256, out))})
+
+    actor, critic = net(39), net(1)
+    log_std = nn.Parameter(torch.full((39,), -2.0))
+    params = [*actor.parameters(), *critic.parameters(), log_std]
+    opt = torch.optim.Adam(params, lr=2.5e-5, eps=1e-5, fused=True)
+    obs, act = torch.randn(rows, length, 86), torch.randn(rows, length, 39)
+    adv, ret, old = torch.randn(rows, length), torch.randn(rows, length), torch.randn(rows, length)
+    h0 = torch.zeros(1, rows, 256)
+
+    def step() -> None:
+        y, _ = actor["lstm"](obs, (h0, h0))
+        dist = torch.distributions.Normal(actor["mlp"](y), log_std.exp())
+        ratio = (dist.log_prob(act).sum(-1) - old).exp()
+        policy = -torch.min(ratio * adv, ratio.clamp(0.7, 1.3) * adv).mean()
+        v, _ = critic["lstm"](obs, (h0, h0))
+        value = (critic["mlp"](v).squeeze(-1) - ret).square().mean()
+        loss = policy + 0.835671 * value - 3.6e-6 * dist.entropy().mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        nn.utils.clip_grad_norm_(params, 0.7)
+        opt.step()
+
+    for _ in range(3):
+        step()
+    t = time.perf_counter()
+    for _ in range(repeats):
+        step()
+    per_mb = (time.perf_counter() - t) / repeats
+    _emit({"ms_per_minibatch": per_mb * 1e3, "update_fps": s["minibatch"] / (EPOCHS * per_mb)})
+
+
+def measure_physics(physics_threads: int, steps: int) -> None:
+    import numpy as np
+
+    sys.path.insert(0, str(HERE))
+    from env_throughput import TASKS, EnvRunner, RawRunner
+
+    from curriculum_rl.envs.mujoco_batch import ThreadPool
+
+    env = TASKS["baoding_p1"].make_env(NUM_ENVS, physics_threads)
+    rng = np.random.default_rng(0)
+    runner = EnvRunner(env, rng)
+    runner.run(100)
+    pool = ThreadPool(physics_threads)
+    raw = RawRunner(env, pool, round(float(np.mean(runner.lengths))), rng)
+    raw.run(10)
+    seconds = raw.run(steps)
+    env.close()
+    pool.close()
+    _emit({"physics_fps": NUM_ENVS * steps / seconds})
+
+
+# ------------------------------------------------------------------------------- driver
+def _child(args: list[str]) -> dict:
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    out = subprocess.run([sys.executable, __file__, "--child", *args], capture_output=True,
+                         text=True, env=env)
+    for line in out.stdout.splitlines():
+        if line.startswith("RESULT "):
+            return json.loads(line[7:])
+    return {"error": (out.stderr.strip().splitlines() or ["no output"])[-1]}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--batches", type=int, default=4, help="PPO batches per trainer run")
+    parser.add_argument("--physics-threads", type=int, default=2)
+    parser.add_argument("--settings", nargs="*", default=["a", "b"], choices=list(SETTINGS))
+    parser.add_argument("--skip-sb3", action="store_true")
+    parser.add_argument("--child", nargs=argparse.REMAINDER)
+    args = parser.parse_args()
+    if args.child:
+        kind, *rest = args.child
+        {"ours": lambda: measure_ours(rest[0], int(rest[1]), int(rest[2])),
+         "sb3": lambda: measure_sb3(rest[0], int(rest[1]), int(rest[2])),
+         "limit": lambda: measure_update_limit(rest[0], int(rest[1])),
+         "physics": lambda: measure_physics(int(rest[0]), int(rest[1]))}[kind]()
+        return
+    started = time.time()
+    physics = _child(["physics", str(args.physics_threads), "300"])
+    print(f"physics limit ({NUM_ENVS} envs, {args.physics_threads} threads): "
+          f"{physics.get('physics_fps', float('nan')):.0f} frames/s")
+    rows = []
+    for setting in args.settings:
+        limit = _child(["limit", setting, "30" if setting == "a" else "6"])
+        ours = _child(["ours", setting, str(args.batches), str(args.physics_threads)])
+        sb3 = {} if args.skip_sb3 else _child(["sb3", setting, "3", str(args.physics_threads)])
+        rows.append((setting, limit, ours, sb3))
+    print(f"\n{'':<4}{'':<10}{'collect':>9}{'update':>9}{'e2e':>9}{'peak GB':>9}")
+    for setting, limit, ours, sb3 in rows:
+        print(f"({setting}) {SETTINGS[setting]['label']}")
+        for name, r in (("ours", ours), ("sb3", sb3)):
+            if not r:
+                continue
+            if "error" in r:
+                print(f"    {name:<10}error: {r['error']}")
+                continue
+            print(f"    {name:<10}{r['collect_fps']:>9.0f}{r['update_fps']:>9.0f}"
+                  f"{r['e2e_fps']:>9.0f}{r['peak_rss_gb']:>9.2f}")
+        u, p = limit.get("update_fps", float("nan")), physics.get("physics_fps", float("nan"))
+        bound = 1.0 / (1.0 / p + 1.0 / u)
+        print(f"    update limit {u:.0f} frames/s ({limit.get('ms_per_minibatch', 0):.1f} ms per "
+              f"minibatch); sequential bound 1/(1/physics + 1/update) {bound:.0f} frames/s")
+        if "e2e_fps" in ours:
+            print(f"    ratios: update/limit {ours['update_fps'] / u:.2f} (>= 0.8), "
+                  f"collect/physics {ours['collect_fps'] / p:.2f} (>= 0.7), "
+                  f"e2e/bound {ours['e2e_fps'] / bound:.2f} (>= 0.7)"
+                  + (f", ours/sb3 {ours['e2e_fps'] / sb3['e2e_fps']:.2f}"
+                     if sb3.get("e2e_fps") else ""))
+    print(f"\ntotal {time.time() - started:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
