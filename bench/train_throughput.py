@@ -40,8 +40,10 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 SETTINGS = {
-    "a": {"minibatch": 32, "seq": 32, "label": "Table 2: minibatch 32 (1x32), 10 epochs"},
-    "b": {"minibatch": 1024, "seq": 128, "label": "throughput: minibatch 1024 (8x128), 10 epochs"},
+    "a": {"algo": "algo=default", "minibatch": 32, "seq": 32,
+          "label": "Table 2: minibatch 32 (1x32), 10 epochs"},
+    "b": {"algo": "algo=throughput", "minibatch": 1024, "seq": 128,
+          "label": "throughput preset: minibatch 1024 (8 rows x 128), 10 epochs"},
 }
 NUM_ENVS, STEPS, EPOCHS = 16, 128, 10
 
@@ -70,17 +72,17 @@ def measure_ours(setting: str, batches: int, physics_threads: int) -> None:
     from curriculum_rl.train.run_dir import read_metrics
     from curriculum_rl.train.trainer import train
 
-    s = SETTINGS[setting]
     frames = NUM_ENVS * STEPS
     with tempfile.TemporaryDirectory() as tmp:
         cfg = compose([
-            "task=baoding", "curriculum=sds", "eval.every_frames=0", "logger.progress=false",
-            "logger.plot=false", f"checkpoint.every_frames={10**12}",
+            "task=baoding", "curriculum=sds", SETTINGS[setting]["algo"], "eval.every_frames=0",
+            "logger.progress=false", "logger.plot=false", f"checkpoint.every_frames={10**12}",
             f"collector.num_envs={NUM_ENVS}", f"algo.steps_per_env={STEPS}",
-            f"algo.minibatch_size={s['minibatch']}", f"algo.sequence_length={s['seq']}",
             f"algo.epochs={EPOCHS}", f"total_frames={frames * batches}",
             f"task.env.physics_threads={physics_threads}",
         ])
+        assert (cfg.algo.minibatch_size, cfg.algo.sequence_length) == (
+            SETTINGS[setting]["minibatch"], SETTINGS[setting]["seq"])
         train(cfg, Path(tmp) / "run")
         m = read_metrics(Path(tmp) / "run" / "metrics.csv")
     skip = 1  # the first batch pays for warm-up

@@ -9,11 +9,12 @@ Two ways to run the same weights:
 * **step mode** ``step(obs [B, D], h, c, is_init [B])`` — one control step for B envs; the state
   is zeroed where ``is_init`` before it is used. Collection and evaluation use it.
 * **sequence mode** ``sequence(obs [B, T, D], h0, c0 [B, T, ...], is_init [B, T])`` — whole
-  sub-trajectories in **one** ``nn.LSTM`` call, even when episodes end inside them: each row is
-  cut at its episode starts into segments, the segments are packed side by side (padded at the
-  end, which an LSTM never sees backwards), run together, and scattered back. A segment starts
-  from the state stored at collection time at its first step (zeros at an episode start). The
-  result equals step mode exactly, which a test checks on log-probabilities.
+  sub-trajectories in one ``nn.LSTM`` call when no episode starts inside them. Otherwise each
+  row is cut at its episode starts into segments, segments of similar length are packed side
+  by side (padded at the end, which an LSTM never sees backwards) into a few buckets, each run
+  in one call, and the outputs are scattered back. A segment starts from the state stored at
+  collection time at its first step (zeros at an episode start). The result equals step mode
+  exactly, which a test checks on log-probabilities.
 
 Recurrent states are stored per env as ``[num_layers, H]``.
 """
@@ -38,12 +39,11 @@ def mlp(in_features: int, hidden: Sequence[int], activation: type[nn.Module] = n
     return nn.Sequential(*layers)
 
 
-def segment_layout(is_init: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]:
+def segment_layout(is_init: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Where each step of ``[B, T]`` rows goes when rows are cut at episode starts.
 
-    Returns ``(segment, position, starts, max_len)``: for every flattened step its segment index
-    and position inside the segment, the flat indices of the segments' first steps, and the
-    longest segment's length.
+    Returns ``(segment, position, starts)``: for every flattened step its segment index and its
+    position inside the segment, and the flat indices of the segments' first steps.
     """
     b, t = is_init.shape
     start = is_init.clone()
@@ -52,8 +52,39 @@ def segment_layout(is_init: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, t
     segment = flat_start.cumsum(0) - 1
     starts = flat_start.nonzero().squeeze(-1)
     position = torch.arange(b * t, device=is_init.device) - starts[segment]
-    lengths = torch.diff(starts, append=torch.tensor([b * t], device=is_init.device))
-    return segment, position, starts, int(lengths.max())
+    return segment, position, starts
+
+
+# The cost of one more nn.LSTM call (forward + backward), in padded sample-steps: tuned on the
+# CPU with LSTM 256 on [8, 128] minibatches with episodes ending inside (0: one call per
+# length, 48: 200 ms, 150: 166 ms, 400: 212 ms, one bucket: 585 ms per minibatch).
+_CALL_COST = 150
+_MAX_BUCKETS = 8
+
+
+def length_buckets(lengths: torch.Tensor) -> list[torch.Tensor]:
+    """Group segments into buckets of similar length, each run as one padded LSTM call.
+
+    Padding every segment to the longest wastes work when episodes end inside the rows (the
+    LSTM's cost is proportional to padded sample-steps); each extra call has a fixed cost. Greedy
+    splits of the length-sorted segments trade the two (cost in sample-steps: padded steps plus
+    ``_CALL_COST`` per call). Returns segment indices per bucket, longest first.
+    """
+    order = torch.argsort(lengths, descending=True, stable=True)
+    ls = lengths[order].tolist()
+    bounds = [0, len(ls)]
+    for _ in range(_MAX_BUCKETS - 1):
+        best_saving, best_cut = 0, None
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            top = ls[a]
+            for m in range(a + 1, b):  # cutting at m pads [m, b) to ls[m] instead of top
+                saving = (b - m) * (top - ls[m]) - _CALL_COST
+                if saving > best_saving:
+                    best_saving, best_cut = saving, m
+        if best_cut is None:
+            break
+        bounds = sorted([*bounds, best_cut])
+    return [order[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
 
 
 class RecurrentTrunk(nn.Module):
@@ -91,17 +122,37 @@ class RecurrentTrunk(nn.Module):
         """Features for ``[B, T]`` steps; ``h``/``c`` are the states stored at every step."""
         b, t = obs.shape[:2]
         is_init = is_init.reshape(b, t)
-        segment, position, starts, max_len = segment_layout(is_init)
-        n_seg = starts.shape[0]
         x = self.obs_norm.normalize(obs).reshape(b * t, -1)
-        packed = x.new_zeros(n_seg, max_len, x.shape[-1])
-        packed[segment, position] = x
+        if not is_init[:, 1:].any():  # no episode starts inside the rows: one plain call
+            keep = (~is_init[:, 0]).to(h.dtype).view(-1, 1, 1)
+            h0 = (h[:, 0] * keep).transpose(0, 1).contiguous()
+            c0 = (c[:, 0] * keep).transpose(0, 1).contiguous()
+            out, _ = self.lstm(x.reshape(b, t, -1), (h0, c0))
+            return self.mlp(out)
+        segment, position, starts = segment_layout(is_init)
+        lengths = torch.diff(starts, append=torch.tensor([b * t], device=starts.device))
         keep = (~is_init.reshape(-1)[starts]).to(h.dtype).view(-1, 1, 1)
-        h0 = (h.reshape(b * t, *h.shape[2:])[starts] * keep).transpose(0, 1).contiguous()
-        c0 = (c.reshape(b * t, *c.shape[2:])[starts] * keep).transpose(0, 1).contiguous()
-        out, _ = self.lstm(packed, (h0, c0))
-        out = out[segment, position].reshape(b, t, -1)
-        return self.mlp(out)
+        h_start = h.reshape(b * t, *h.shape[2:])[starts] * keep
+        c_start = c.reshape(b * t, *c.shape[2:])[starts] * keep
+        bucket_of = torch.empty_like(starts)
+        slot_of = torch.empty_like(starts)
+        buckets = length_buckets(lengths)
+        for i, members in enumerate(buckets):
+            bucket_of[members] = i
+            slot_of[members] = torch.arange(members.shape[0], device=starts.device)
+        step_bucket, step_slot = bucket_of[segment], slot_of[segment]
+        out = x.new_empty(b * t, self.lstm.hidden_size)
+        for i, members in enumerate(buckets):
+            steps = (step_bucket == i).nonzero().squeeze(-1)
+            padded = x.new_zeros(members.shape[0], int(lengths[members[0]]), x.shape[-1])
+            padded[step_slot[steps], position[steps]] = x[steps]
+            state = (
+                h_start[members].transpose(0, 1).contiguous(),
+                c_start[members].transpose(0, 1).contiguous(),
+            )
+            y, _ = self.lstm(padded, state)
+            out[steps] = y[step_slot[steps], position[steps]]
+        return self.mlp(out.reshape(b, t, -1))
 
 
 class GaussianHead(nn.Module):

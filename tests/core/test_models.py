@@ -12,16 +12,26 @@ from curriculum_rl.models.recurrent import (
     RecurrentActor,
     RecurrentCritic,
     gaussian_log_prob,
+    length_buckets,
     segment_layout,
 )
 
 
 def test_segment_layout_cuts_rows_at_episode_starts():
     is_init = torch.tensor([[False, False, True, False], [True, False, False, True]])
-    segment, position, starts, max_len = segment_layout(is_init)
+    segment, position, starts = segment_layout(is_init)
     assert segment.tolist() == [0, 0, 1, 1, 2, 2, 2, 3]
     assert position.tolist() == [0, 1, 0, 1, 0, 1, 2, 0]
-    assert starts.tolist() == [0, 2, 4, 7] and max_len == 3
+    assert starts.tolist() == [0, 2, 4, 7]
+
+
+def test_length_buckets_cover_every_segment_once_and_split_only_when_it_pays():
+    lengths = torch.tensor([128, 3, 120, 5, 60, 2, 125, 64])
+    buckets = length_buckets(lengths)
+    assert sorted(torch.cat(buckets).tolist()) == list(range(8))
+    assert len(buckets) > 1 and {0, 2, 6} <= set(buckets[0].tolist())  # the long ones together
+    assert {1, 3, 5} <= set(buckets[-1].tolist())  # and the short ones apart
+    assert len(length_buckets(torch.tensor([30, 31, 32]))) == 1  # splitting would not pay
 
 
 def rollout_step_by_step(actor, critic, obs, is_init):
@@ -50,11 +60,12 @@ def nets():
     return actor, critic
 
 
-def test_sequence_mode_matches_step_mode_across_resets(nets):
+@pytest.mark.parametrize(("b", "t", "reset_p"), [(4, 23, 0.0), (4, 23, 0.15), (4, 23, 0.5),
+                                                 (8, 96, 0.05)])  # the last needs several buckets
+def test_sequence_mode_matches_step_mode_across_resets(nets, b, t, reset_p):
     actor, critic = nets
-    b, t = 4, 23
     obs = torch.randn(b, t, 5)
-    is_init = torch.rand(b, t, 1) < 0.15  # episodes end inside the sub-trajectories
+    is_init = torch.rand(b, t, 1) < reset_p  # episodes end inside the sub-trajectories
     is_init[0, 0] = True
     with torch.no_grad():
         ref = rollout_step_by_step(actor, critic, obs, is_init)
