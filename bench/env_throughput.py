@@ -17,6 +17,7 @@ Add a task by adding a :class:`BenchTask` to :data:`TASKS`. Usage::
 
     python bench/env_throughput.py                       # all tasks, 16 envs, 1 and 2 threads
     python bench/env_throughput.py --tasks baoding_p1 --num-envs 8 --threads 1 --rounds 10
+    python bench/env_throughput.py --tasks hand_pose hand_reach
 """
 
 from __future__ import annotations
@@ -70,12 +71,36 @@ def _baoding(drop_threshold: float | None = None) -> Callable[[int, int], Any]:
     return make
 
 
+def _hand_pose(num_envs: int, threads: int) -> Any:
+    from curriculum_rl_tasks.hand_pose.env import HandPoseEnv
+    from curriculum_rl_tasks.hand_pose.params import MYOSUITE, HandPoseEnvConfig
+
+    return HandPoseEnv(num_envs, MYOSUITE, HandPoseEnvConfig(physics_threads=threads), seed=0)
+
+
+def _hand_reach(num_envs: int, threads: int) -> Any:
+    from curriculum_rl_tasks.hand_reach.env import HandReachEnv
+    from curriculum_rl_tasks.hand_reach.params import MYOSUITE, HandReachEnvConfig
+
+    return HandReachEnv(num_envs, MYOSUITE, HandReachEnvConfig(physics_threads=threads), seed=0)
+
+
 TASKS: dict[str, BenchTask] = {
     "baoding_p1": BenchTask(
         make_env=_baoding(),
         reference_episode_length=17.7,
         reference_label="MyoSuite myoChallengeBaodingP1-v1 (drop 1.25 m)",
         make_reference_env=_baoding(drop_threshold=1.25),
+    ),
+    "hand_pose": BenchTask(
+        make_env=_hand_pose,
+        reference_episode_length=100.0,
+        reference_label="MyoSuite myoHandPoseRandom-v0",
+    ),
+    "hand_reach": BenchTask(
+        make_env=_hand_reach,
+        reference_episode_length=100.0,
+        reference_label="MyoSuite myoHandReachRandom-v0",
     ),
 }
 

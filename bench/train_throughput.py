@@ -40,10 +40,18 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 SETTINGS = {
-    "a": {"algo": "algo=default", "minibatch": 32, "seq": 32,
-          "label": "Table 2: minibatch 32 (1x32), 10 epochs"},
-    "b": {"algo": "algo=throughput", "minibatch": 1024, "seq": 128,
-          "label": "throughput preset: minibatch 1024 (8 rows x 128), 10 epochs"},
+    "a": {
+        "algo": "algo=default",
+        "minibatch": 32,
+        "seq": 32,
+        "label": "Table 2: minibatch 32 (1x32), 10 epochs",
+    },
+    "b": {
+        "algo": "algo=throughput",
+        "minibatch": 1024,
+        "seq": 128,
+        "label": "throughput preset: minibatch 1024 (8 rows x 128), 10 epochs",
+    },
 }
 NUM_ENVS, STEPS, EPOCHS = 16, 128, 10
 
@@ -74,15 +82,26 @@ def measure_ours(setting: str, batches: int, physics_threads: int) -> None:
 
     frames = NUM_ENVS * STEPS
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = compose([
-            "task=baoding", "curriculum=sds", SETTINGS[setting]["algo"], "eval.every_frames=0",
-            "logger.progress=false", "logger.plot=false", f"checkpoint.every_frames={10**12}",
-            f"collector.num_envs={NUM_ENVS}", f"algo.steps_per_env={STEPS}",
-            f"algo.epochs={EPOCHS}", f"total_frames={frames * batches}",
-            f"task.env.physics_threads={physics_threads}",
-        ])
+        cfg = compose(
+            [
+                "task=baoding",
+                "curriculum=sds",
+                SETTINGS[setting]["algo"],
+                "eval.every_frames=0",
+                "logger.progress=false",
+                "logger.plot=false",
+                f"checkpoint.every_frames={10**12}",
+                f"collector.num_envs={NUM_ENVS}",
+                f"algo.steps_per_env={STEPS}",
+                f"algo.epochs={EPOCHS}",
+                f"total_frames={frames * batches}",
+                f"task.env.physics_threads={physics_threads}",
+            ]
+        )
         assert (cfg.algo.minibatch_size, cfg.algo.sequence_length) == (
-            SETTINGS[setting]["minibatch"], SETTINGS[setting]["seq"])
+            SETTINGS[setting]["minibatch"],
+            SETTINGS[setting]["seq"],
+        )
         train(cfg, Path(tmp) / "run")
         m = read_metrics(Path(tmp) / "run" / "metrics.csv")
     skip = 1  # the first batch pays for warm-up
@@ -91,8 +110,14 @@ def measure_ours(setting: str, batches: int, physics_threads: int) -> None:
     n = len(collect)
     t_c = sum(frames / v for v in collect)
     t_u = sum(frames / v for v in update)
-    _emit({"collect_fps": n * frames / t_c, "update_fps": n * frames / t_u,
-           "e2e_fps": n * frames / (t_c + t_u), "batches": n})
+    _emit(
+        {
+            "collect_fps": n * frames / t_c,
+            "update_fps": n * frames / t_u,
+            "e2e_fps": n * frames / (t_c + t_u),
+            "batches": n,
+        }
+    )
 
 
 def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
@@ -121,12 +146,27 @@ def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
     venv = VecNormalize(DummyVecEnv([one(i) for i in range(NUM_ENVS)]), gamma=0.99)
     s = SETTINGS[setting]
     model = RecurrentPPO(
-        "MlpLstmPolicy", venv, n_steps=STEPS, batch_size=s["minibatch"], n_epochs=EPOCHS,
-        learning_rate=2.55673e-5, gamma=0.99, gae_lambda=0.9, clip_range=0.3,
-        ent_coef=3.62109e-6, vf_coef=0.835671, max_grad_norm=0.7, verbose=0, device="cpu",
-        policy_kwargs={"lstm_hidden_size": 256, "enable_critic_lstm": True,
-                       "net_arch": {"pi": [256, 256], "vf": [256, 256]},
-                       "log_std_init": -2.0, "ortho_init": False},
+        "MlpLstmPolicy",
+        venv,
+        n_steps=STEPS,
+        batch_size=s["minibatch"],
+        n_epochs=EPOCHS,
+        learning_rate=2.55673e-5,
+        gamma=0.99,
+        gae_lambda=0.9,
+        clip_range=0.3,
+        ent_coef=3.62109e-6,
+        vf_coef=0.835671,
+        max_grad_norm=0.7,
+        verbose=0,
+        device="cpu",
+        policy_kwargs={
+            "lstm_hidden_size": 256,
+            "enable_critic_lstm": True,
+            "net_arch": {"pi": [256, 256], "vf": [256, 256]},
+            "log_std_init": -2.0,
+            "ortho_init": False,
+        },
     )
     times = {"collect": [], "train": []}
     for name in ("collect_rollouts", "train"):
@@ -143,9 +183,15 @@ def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
     frames = NUM_ENVS * STEPS
     t_c, t_u = sum(times["collect"][1:]), sum(times["train"][1:])
     n = len(times["train"][1:])
-    _emit({"collect_fps": len(times["collect"][1:]) * frames / t_c, "update_fps": n * frames / t_u,
-           "e2e_fps": n * frames / (t_c + t_u), "batches": n,
-           "note": f"{np.mean(times['train'][1:]):.1f} s per update"})
+    _emit(
+        {
+            "collect_fps": len(times["collect"][1:]) * frames / t_c,
+            "update_fps": n * frames / t_u,
+            "e2e_fps": n * frames / (t_c + t_u),
+            "batches": n,
+            "note": f"{np.mean(times['train'][1:]):.1f} s per update",
+        }
+    )
 
 
 def measure_update_limit(setting: str, repeats: int) -> None:
@@ -157,8 +203,18 @@ def measure_update_limit(setting: str, repeats: int) -> None:
     rows, length = s["minibatch"] // s["seq"], s["seq"]
 
     def net(out: int) -> nn.ModuleDict:
-        return nn.ModuleDict({"lstm": nn.LSTM(86, 256, batch_first=True), "mlp": nn.Sequential(
-            nn.Linear(256, 256), nn.ReLU(), nn.Linear(256, 256), nn.ReLU(), nn.Linear(256, out))})
+        return nn.ModuleDict(
+            {
+                "lstm": nn.LSTM(86, 256, batch_first=True),
+                "mlp": nn.Sequential(
+                    nn.Linear(256, 256),
+                    nn.ReLU(),
+                    nn.Linear(256, 256),
+                    nn.ReLU(),
+                    nn.Linear(256, out),
+                ),
+            }
+        )
 
     actor, critic = net(39), net(1)
     log_std = nn.Parameter(torch.full((39,), -2.0))
@@ -214,8 +270,9 @@ def measure_physics(physics_threads: int, steps: int) -> None:
 # ------------------------------------------------------------------------------- driver
 def _child(args: list[str]) -> dict:
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    out = subprocess.run([sys.executable, __file__, "--child", *args], capture_output=True,
-                         text=True, env=env)
+    out = subprocess.run(
+        [sys.executable, __file__, "--child", *args], capture_output=True, text=True, env=env
+    )
     for line in out.stdout.splitlines():
         if line.startswith("RESULT "):
             return json.loads(line[7:])
@@ -232,15 +289,19 @@ def main() -> None:
     args = parser.parse_args()
     if args.child:
         kind, *rest = args.child
-        {"ours": lambda: measure_ours(rest[0], int(rest[1]), int(rest[2])),
-         "sb3": lambda: measure_sb3(rest[0], int(rest[1]), int(rest[2])),
-         "limit": lambda: measure_update_limit(rest[0], int(rest[1])),
-         "physics": lambda: measure_physics(int(rest[0]), int(rest[1]))}[kind]()
+        {
+            "ours": lambda: measure_ours(rest[0], int(rest[1]), int(rest[2])),
+            "sb3": lambda: measure_sb3(rest[0], int(rest[1]), int(rest[2])),
+            "limit": lambda: measure_update_limit(rest[0], int(rest[1])),
+            "physics": lambda: measure_physics(int(rest[0]), int(rest[1])),
+        }[kind]()
         return
     started = time.time()
     physics = _child(["physics", str(args.physics_threads), "300"])
-    print(f"physics limit ({NUM_ENVS} envs, {args.physics_threads} threads): "
-          f"{physics.get('physics_fps', float('nan')):.0f} frames/s")
+    print(
+        f"physics limit ({NUM_ENVS} envs, {args.physics_threads} threads): "
+        f"{physics.get('physics_fps', float('nan')):.0f} frames/s"
+    )
     rows = []
     for setting in args.settings:
         limit = _child(["limit", setting, "30" if setting == "a" else "6"])
@@ -256,18 +317,27 @@ def main() -> None:
             if "error" in r:
                 print(f"    {name:<10}error: {r['error']}")
                 continue
-            print(f"    {name:<10}{r['collect_fps']:>9.0f}{r['update_fps']:>9.0f}"
-                  f"{r['e2e_fps']:>9.0f}{r['peak_rss_gb']:>9.2f}")
+            print(
+                f"    {name:<10}{r['collect_fps']:>9.0f}{r['update_fps']:>9.0f}"
+                f"{r['e2e_fps']:>9.0f}{r['peak_rss_gb']:>9.2f}"
+            )
         u, p = limit.get("update_fps", float("nan")), physics.get("physics_fps", float("nan"))
         bound = 1.0 / (1.0 / p + 1.0 / u)
-        print(f"    update limit {u:.0f} frames/s ({limit.get('ms_per_minibatch', 0):.1f} ms per "
-              f"minibatch); sequential bound 1/(1/physics + 1/update) {bound:.0f} frames/s")
+        print(
+            f"    update limit {u:.0f} frames/s ({limit.get('ms_per_minibatch', 0):.1f} ms per "
+            f"minibatch); sequential bound 1/(1/physics + 1/update) {bound:.0f} frames/s"
+        )
         if "e2e_fps" in ours:
-            print(f"    ratios: update/limit {ours['update_fps'] / u:.2f} (>= 0.8), "
-                  f"collect/physics {ours['collect_fps'] / p:.2f} (>= 0.7), "
-                  f"e2e/bound {ours['e2e_fps'] / bound:.2f} (>= 0.7)"
-                  + (f", ours/sb3 {ours['e2e_fps'] / sb3['e2e_fps']:.2f}"
-                     if sb3.get("e2e_fps") else ""))
+            print(
+                f"    ratios: update/limit {ours['update_fps'] / u:.2f} (>= 0.8), "
+                f"collect/physics {ours['collect_fps'] / p:.2f} (>= 0.7), "
+                f"e2e/bound {ours['e2e_fps'] / bound:.2f} (>= 0.7)"
+                + (
+                    f", ours/sb3 {ours['e2e_fps'] / sb3['e2e_fps']:.2f}"
+                    if sb3.get("e2e_fps")
+                    else ""
+                )
+            )
     print(f"\ntotal {time.time() - started:.0f} s")
 
 

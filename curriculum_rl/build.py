@@ -40,8 +40,7 @@ def resolve_env_config(plugin: TaskPlugin, overrides: Mapping[str, Any] | None) 
     except Exception as exc:  # omegaconf raises several types for bad keys/values
         fields = [f.name for f in dataclasses.fields(plugin.env_config_type)]
         raise ConfigError(
-            f"bad task.env override for task {plugin.name!r}: {exc}\n"
-            f"task.env keys: {fields}"
+            f"bad task.env override for task {plugin.name!r}: {exc}\ntask.env keys: {fields}"
         ) from exc
     return OmegaConf.to_object(merged)
 
@@ -92,9 +91,7 @@ def build_curriculum(plugin: TaskPlugin, curriculum_cfg: Any) -> Curriculum:
     cfg = to_container(curriculum_cfg) or {}
     after_last = cfg.get("after_last", "continue")
     if after_last not in ("continue", "stop"):
-        raise ConfigError(
-            f"curriculum.after_last={after_last!r}; choices: continue, stop"
-        )
+        raise ConfigError(f"curriculum.after_last={after_last!r}; choices: continue, stop")
     stages = build_stages(plugin, cfg)
     try:
         return Curriculum(stages, after_last=after_last)

@@ -101,7 +101,10 @@ def print_tasks() -> None:
             print(f"{name}: BROKEN — {exc}")
             continue
         print(f"{name}: {plugin.description}")
-        print(f"  curricula: {', '.join(plugin.curriculum_names)} (default: {plugin.default_curriculum})")
+        print(
+            f"  curricula: {', '.join(plugin.curriculum_names)} "
+            f"(default: {plugin.default_curriculum})"
+        )
         metrics = ", ".join(m.name for m in plugin.metrics)
         print(f"  metrics: {metrics} (primary: {plugin.primary_metric})")
         if plugin.variants:

@@ -138,13 +138,22 @@ def evaluate_command(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     out_dir = Path(e.out_dir) if e.out_dir else path.parent.parent / "eval" / label
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "summary.json").write_text(
-        json.dumps({"checkpoint": str(path), "on": label, "episodes": len(stats["episode_length"]),
-                    "metrics": summary}, indent=2)
+        json.dumps(
+            {
+                "checkpoint": str(path),
+                "on": label,
+                "episodes": len(stats["episode_length"]),
+                "metrics": summary,
+            },
+            indent=2,
+        )
     )
     _write_episodes_csv(out_dir / "episodes.csv", stats)
     print(_format_summary(plugin, label, path, summary, len(stats["episode_length"])))
     if e.video:
-        video = record_video(plugin, actor, params, env_config, int(e.seed), out_dir / "episode.mp4")
+        video = record_video(
+            plugin, actor, params, env_config, int(e.seed), out_dir / "episode.mp4"
+        )
         print(f"video: {video}")
     print(f"results: {out_dir}")
     return summary
@@ -154,7 +163,9 @@ def _write_episodes_csv(path: Path, stats: dict[str, np.ndarray]) -> None:
     keys = list(stats)
     rows = np.stack([stats[k] for k in keys], axis=1)
     header = ",".join(["episode", *keys])
-    lines = [header] + [",".join([str(i), *(f"{v:.6g}" for v in row)]) for i, row in enumerate(rows)]
+    lines = [header] + [
+        ",".join([str(i), *(f"{v:.6g}" for v in row)]) for i, row in enumerate(rows)
+    ]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -163,7 +174,10 @@ def _format_summary(plugin: Any, label: str, path: Path, summary: dict[str, floa
     names = [m.name for m in plugin.metrics] + ["episode_length", "episode_return"]
     for name in names:
         if name in summary:
-            lines.append(f"  {name:<18} {summary[name]:.4f} ± {summary.get(name + '_sem', float('nan')):.4f} (SEM)")
+            lines.append(
+                f"  {name:<18} {summary[name]:.4f} "
+                f"± {summary.get(name + '_sem', float('nan')):.4f} (SEM)"
+            )
     for cname in plugin.condition_names:
         key = f"{cname}/{plugin.primary_metric}"
         if key in summary:

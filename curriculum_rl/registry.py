@@ -64,7 +64,7 @@ class TaskPlugin:
         make_env: ``make_env(num_envs, params, env_config, seed) -> BatchedEnv``.
         metrics: the metrics the env reports per episode.
         primary_metric: the success metric (e.g. ``solved_fraction``) curricula promote on.
-        curricula: curriculum name -> stage generator ``(params_type defaults, **kwargs) -> stages``.
+        curricula: curriculum name -> stage generator ``(**kwargs) -> list[Stage]``.
         default_curriculum: the curriculum used for ``curriculum=default``.
         variants: named params presets to evaluate on (e.g. Baoding's ``P1``, ``P2``).
         condition_names: names of the values of the episode statistic ``condition`` (e.g.

@@ -13,7 +13,8 @@ by side (mujoco 3.17, myosuite 3.0.0's XML), the two differ in these ways, each 
   and one ulna capsule), with hand self-collision (``contype = conaffinity = 1``). myo-sim has the
   same capsules (identical sizes and poses) but ``conaffinity=0``, plus an extra radius capsule,
   a humerus capsule and torso/head colliders. ``"palm"`` keeps only the five palm/metacarpal
-  skins (myo-sim's "coarse" mode, myo-sim issue #127).
+  skins (myo-sim's "coarse" mode, myo-sim issue #127). ``"none"`` switches every collider off
+  (the object-free pose/reach tasks: MyoSuite's composed hand has no contacts either).
 * ``skin_solimp``: legacy hand geoms use ``solimp = 0.8 0.8 0.01 0.5 2`` (myo-sim 0.9 0.95 0.001
   except on the palm skins).
 * ``lunate_phantom_mass``: pruning dropped two unused wrap cylinders from the lunate, whose
@@ -25,6 +26,11 @@ by side (mujoco 3.17, myosuite 3.0.0's XML), the two differ in these ways, each 
 * ``legacy_kinematics``: myo-sim swapped the ranges of the two thumb-CMC joints (the axes are in
   the same order) and changed the little finger's DIP axis.
 
+MyoSuite's pose and reach envs use yet another build, the *composed* myo-sim hand of its
+``hand_pose`` recipe (``build_right_hand_from_arm_spec()`` with its root moved onto the legacy
+world frame): myo-sim physics, legacy placement, no colliders that can touch. :data:`COMPOSED`
+is that build (fingertips within 2.1e-5 m of it at qpos0; checked against myo-sim 0.2.4).
+
 Remaining known differences (not undone): two extensor torus-wrap positions (EDC3/EDC5 moment
 arms, < 5 mm) and the static scaffold bodies. Joint order, names (``*_r``) and axes otherwise
 match, so observation indices carry over.
@@ -33,6 +39,7 @@ match, so observation indices carry over.
 from __future__ import annotations
 
 import contextlib
+import functools
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -97,8 +104,11 @@ _NON_LEGACY_HAND_GEOMS = ("radius_coll_r",)
 # Root of the hand's collidable subtree (ulna and everything below it).
 _HAND_ROOT_BODY = "ulna_r"
 
-CollisionMode = Literal["legacy", "myosim", "palm"]
-COLLISION_MODES: tuple[str, ...] = ("legacy", "myosim", "palm")
+CollisionMode = Literal["legacy", "myosim", "palm", "none"]
+COLLISION_MODES: tuple[str, ...] = ("legacy", "myosim", "palm", "none")
+
+# The five fingertip sites (thumb, index, middle, ring, little), in MyoSuite's reach order.
+TIP_SITES: tuple[str, ...] = ("THtip_r", "IFtip_r", "MFtip_r", "RFtip_r", "LFtip_r")
 
 _ATTACH_WARNING = "Attaching a spec with an empty prefix"
 
@@ -109,7 +119,8 @@ class HandOptions:
 
     # Principal-inertia floor (kg m^2) for every body, with a 1 g mass floor; None = myo-sim's.
     inertia_floor: float | None = 1e-4
-    # "legacy" (MyoSuite skin set + self-collision), "myosim" (as built), "palm" (palm skins only).
+    # "legacy" (MyoSuite skin set + self-collision), "myosim" (as built), "palm" (palm skins only),
+    # "none" (no colliders at all).
     collision: str = "legacy"
     # solimp of every collidable hand geom; None keeps myo-sim's values.
     skin_solimp: tuple[float, float, float, float, float] | None = LEGACY_SKIN_SOLIMP
@@ -146,6 +157,18 @@ MYOSIM = HandOptions(
     legacy_radius_inertia=False,
     legacy_kinematics=False,
     prune_sites=False,
+)
+# MyoSuite's pose/reach hand (recipe ``hand_pose``): myo-sim's composed hand placed in the legacy
+# world frame, nothing that can collide; unused sites pruned (same dynamics, faster kinematics).
+COMPOSED = HandOptions(
+    inertia_floor=None,
+    collision="none",
+    skin_solimp=None,
+    lunate_phantom_mass=False,
+    legacy_placement=True,
+    legacy_radius_inertia=False,
+    legacy_kinematics=False,
+    prune_sites=True,
 )
 
 
@@ -231,6 +254,12 @@ def set_collision_mode(spec: mujoco.MjSpec, mode: CollisionMode) -> None:
     """Choose which hand geoms collide (see :class:`HandOptions`); edits ``spec`` in place."""
     if mode == "myosim":
         return
+    if mode == "none":
+        for g in spec.geoms:
+            g.contype = g.conaffinity = 0
+        for pair in list(spec.pairs):
+            spec.delete(pair)
+        return
     hand = hand_collision_geoms(spec)
     hand_ids = {id(g) for g in hand}
     # Scaffold colliders (torso, head, humerus) and their explicit pairs go in both modes.
@@ -250,7 +279,7 @@ def set_collision_mode(spec: mujoco.MjSpec, mode: CollisionMode) -> None:
             on = g.name in PALM_SKIN_GEOMS
             g.contype, g.conaffinity = (1, 0) if on else (0, 0)
     else:
-        raise ValueError(f"unknown collision mode {mode!r}; use 'legacy', 'myosim' or 'palm'")
+        raise ValueError(f"unknown collision mode {mode!r}; use one of {COLLISION_MODES}")
 
 
 def set_hand_solimp(spec: mujoco.MjSpec, solimp: tuple[float, ...]) -> None:
@@ -349,3 +378,31 @@ def place_like_legacy(spec: mujoco.MjSpec) -> None:
     mujoco.mju_mulQuat(local_quat, parent_inv, new_quat)
     body.pos = data.xmat[parent].reshape(3, 3).T @ (new_pos - data.xpos[parent])
     body.quat = local_quat
+
+
+@functools.lru_cache(maxsize=1)
+def _legacy_hand_model() -> mujoco.MjModel:
+    return compile_spec(build_hand_spec(LEGACY))
+
+
+def legacy_world_transform(
+    model: mujoco.MjModel, qpos: np.ndarray, body: str = "trapezium_r"
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(R, p)``: ``x -> R x + p`` carries a legacy-world point to that spot on ``model``'s hand.
+
+    Task objects are specified in MyoSuite's legacy world coordinates. For a hand built without
+    ``legacy_placement`` they should still sit in the same place relative to the hand: this is
+    the rigid map taking a point fixed to ``body`` of the legacy-placed hand at hand pose
+    ``qpos`` (the 23 hand joints) to that point of ``body`` of ``model`` at the same pose
+    (identity, up to rounding, when ``model`` is placed like the legacy hand).
+    """
+    poses = []
+    for m in (_legacy_hand_model(), model):
+        d = mujoco.MjData(m)
+        d.qpos[:NUM_JOINTS] = qpos
+        mujoco.mj_kinematics(m, d)
+        b = m.body(body).id
+        poses.append((d.xmat[b].reshape(3, 3).copy(), d.xpos[b].copy()))
+    (r_legacy, p_legacy), (r_model, p_model) = poses
+    rot = r_model @ r_legacy.T
+    return rot, p_model - rot @ p_legacy

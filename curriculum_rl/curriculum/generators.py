@@ -110,15 +110,18 @@ def stages_from_entries(
 
 def _criterion(promote: Mapping[str, Any], defaults: PromotionDefaults) -> PromotionCriterion:
     kinds = {"threshold", "plateau", "frame_budget", "any", "all", "never"}
-    if len(promote) == 1 and next(iter(promote)) in kinds and isinstance(
-        next(iter(promote.values())), (Mapping, list, type(None))
+    if (
+        len(promote) == 1
+        and next(iter(promote)) in kinds
+        and isinstance(next(iter(promote.values())), (Mapping, list, type(None)))
     ):
         return criterion_from_config(promote)
     unknown = set(promote) - set(PromotionDefaults.__dataclass_fields__)
     if unknown:
         raise ValueError(
             f"unknown promotion field(s) {sorted(unknown)}; either a criterion config with one "
-            f"key of {sorted(kinds)}, or changes to {sorted(PromotionDefaults.__dataclass_fields__)}"
+            f"key of {sorted(kinds)}, or changes to "
+            f"{sorted(PromotionDefaults.__dataclass_fields__)}"
         )
     return defaults.build(**promote)
 
@@ -191,23 +194,45 @@ def sds_shape(
     """
     plan: list[tuple[str, Any, str]] = []  # (label, how to derive params, description)
     if include_hold:
-        plan.append(("hold", lambda p: knobs.hold(knobs.random_phase(p, True)),
-                     "hold still, starting at random phases"))
+        plan.append(
+            (
+                "hold",
+                lambda p: knobs.hold(knobs.random_phase(p, True)),
+                "hold still, starting at random phases",
+            )
+        )
     for v in random_phase_speeds:
-        plan.append((f"speed_{_label(v)}_rp",
-                     lambda p, v=v: knobs.speed(knobs.random_phase(p, True), v),
-                     f"speed {v}, random phases"))
+        plan.append(
+            (
+                f"speed_{_label(v)}_rp",
+                lambda p, v=v: knobs.speed(knobs.random_phase(p, True), v),
+                f"speed {v}, random phases",
+            )
+        )
     for v in fixed_start_speeds:
-        plan.append((f"speed_{_label(v)}", lambda p, v=v: knobs.speed(knobs.random_phase(p, False), v),
-                     f"speed {v}, fixed start"))
+        plan.append(
+            (
+                f"speed_{_label(v)}",
+                lambda p, v=v: knobs.speed(knobs.random_phase(p, False), v),
+                f"speed {v}, fixed start",
+            )
+        )
     for level in target_levels:
-        plan.append((f"targets_{_label(level)}",
-                     lambda p, lv=level: knobs.randomise_targets(p, lv),
-                     f"target randomisation {level}"))
+        plan.append(
+            (
+                f"targets_{_label(level)}",
+                lambda p, lv=level: knobs.randomise_targets(p, lv),
+                f"target randomisation {level}",
+            )
+        )
     for level in physics_levels:
-        plan.append((f"physics_{_label(level)}",
-                     lambda p, lv=level: knobs.randomise_physics(p, lv),
-                     f"physics randomisation {level}"))
+        plan.append(
+            (
+                f"physics_{_label(level)}",
+                lambda p, lv=level: knobs.randomise_physics(p, lv),
+                f"physics randomisation {level}",
+            )
+        )
     if include_final:
         plan.append(("final", knobs.final, "the target task"))
     if not plan:
@@ -254,6 +279,8 @@ def _label(value: Any) -> str:
     return str(value)
 
 
-def single_stage(name: str, params: Any, criterion: PromotionCriterion | None = None) -> list[Stage]:
+def single_stage(
+    name: str, params: Any, criterion: PromotionCriterion | None = None
+) -> list[Stage]:
     """A one-stage curriculum: train on ``params`` from the start (the ``none`` ablation)."""
     return [Stage(name, params, criterion or Never(), description="no curriculum")]

@@ -11,8 +11,9 @@ Semantics (the TorchRL and gymnasium adapters rely on them):
 * ``set_params`` takes effect for each env at its next ``reset``: never mid-episode.
 * ``StepResult.episode`` holds per-env episode statistics (``episode_return``,
   ``episode_length``, the task's metrics, ``unstable``, and an optional ``condition`` index for
-  tasks with named conditions); a value is meaningful where that env's episode ended in this step. Metrics are aggregated per episode by the env itself, so each task
-  defines them exactly (e.g. Baoding's solved fraction divides by the full 200 steps).
+  tasks with named conditions); a value is meaningful where that env's episode ended in this
+  step. Metrics are aggregated per episode by the env itself, so each task defines them exactly
+  (e.g. Baoding's solved fraction divides by the full 200 steps).
 * A physics instability (MuJoCo warning, non-finite state) ends that env's episode with
   ``terminated=True`` and ``episode["unstable"]=1``; the returned observation is finite.
 """

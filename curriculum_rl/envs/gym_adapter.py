@@ -96,7 +96,8 @@ def make_gym_env(
     if plugin.render is not None:
         render = lambda env: plugin.render(env, 0)  # noqa: E731
     return GymTaskEnv(
-        lambda n: plugin.make_env(n, params, config, seed), render_fn=render,
+        lambda n: plugin.make_env(n, params, config, seed),
+        render_fn=render,
         render_mode=render_mode,
     )
 

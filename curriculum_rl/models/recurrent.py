@@ -30,7 +30,9 @@ from torch import nn
 from curriculum_rl.models.normalization import RunningMeanStd
 
 
-def mlp(in_features: int, hidden: Sequence[int], activation: type[nn.Module] = nn.ReLU) -> nn.Module:
+def mlp(
+    in_features: int, hidden: Sequence[int], activation: type[nn.Module] = nn.ReLU
+) -> nn.Module:
     """Linear layers with an activation after each (empty ``hidden`` -> identity)."""
     layers: list[nn.Module] = []
     for width in hidden:
@@ -225,6 +227,6 @@ def gaussian_log_prob(action: torch.Tensor, loc: torch.Tensor, scale: torch.Tens
     """Log-density of a diagonal Gaussian, summed over the last dim (as ``IndependentNormal``)."""
     var = scale.square()
     log_scale = scale.log()
-    return (
-        -((action - loc).square()) / (2 * var) - log_scale - 0.5 * math.log(2 * math.pi)
-    ).sum(-1)
+    return (-((action - loc).square()) / (2 * var) - log_scale - 0.5 * math.log(2 * math.pi)).sum(
+        -1
+    )

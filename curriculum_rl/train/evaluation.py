@@ -19,7 +19,7 @@ class EvalResult:
     """Per-episode statistics of one evaluation.
 
     Attributes:
-        episodes: statistic name -> ``[episodes]`` array (``solved_fraction``, ``episode_length``...).
+        episodes: statistic name -> ``[episodes]`` array (``solved_fraction``, ...).
         condition_names: names of the ``condition`` values, if the task has conditions.
     """
 

@@ -19,7 +19,9 @@ def plot_learning_curve(run_dir: str | Path, primary_metric: str, out: str | Pat
 
     run_dir = Path(run_dir)
     series = read_metrics(run_dir / "metrics.csv")
-    timeline = read_timeline(run_dir / "timeline.csv") if (run_dir / "timeline.csv").exists() else []
+    timeline = (
+        read_timeline(run_dir / "timeline.csv") if (run_dir / "timeline.csv").exists() else []
+    )
     fig, ax = plt.subplots(figsize=(10, 4.5))
     plotted = False
     for key, style, label in (
@@ -42,8 +44,16 @@ def plot_learning_curve(run_dir: str | Path, primary_metric: str, out: str | Pat
     for row in timeline:
         start = int(row["start_frame"]) / 1e6
         ax.axvline(start, color="tab:red", lw=0.8, alpha=0.5)
-        ax.text(start, 1.01, row["index"], transform=ax.get_xaxis_transform(), fontsize=7,
-                color="tab:red", ha="left", va="bottom")
+        ax.text(
+            start,
+            1.01,
+            row["index"],
+            transform=ax.get_xaxis_transform(),
+            fontsize=7,
+            color="tab:red",
+            ha="left",
+            va="bottom",
+        )
     if plotted:
         ax.legend(loc="upper left", fontsize=8)
     ax.set_title("learning curve (red lines: stage starts, labelled by stage index)", fontsize=9)

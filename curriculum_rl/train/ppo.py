@@ -38,6 +38,7 @@ _LOSS_KEYS = (
     "value_target",
     "state_value",
 )
+_LOSS_TERMS = ("loss_objective", "loss_critic", "loss_entropy")
 _LOGGED = (
     "loss_objective",
     "loss_critic",
@@ -148,14 +149,15 @@ class PPO:
             for start in range(0, chunks.shape[0] - per_mb + 1, per_mb):
                 minibatch = chunks[order[start : start + per_mb]]
                 out = self.loss(minibatch)
-                total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                total = sum(out[k] for k in _LOSS_TERMS)
                 if not torch.isfinite(total):
-                    raise TrainingDivergedError(
-                        f"non-finite PPO loss ({', '.join(f'{k}={out[k].item():.4g}' for k in ('loss_objective', 'loss_critic', 'loss_entropy'))})"
-                    )
+                    terms = ", ".join(f"{k}={out[k].item():.4g}" for k in _LOSS_TERMS)
+                    raise TrainingDivergedError(f"non-finite PPO loss ({terms})")
                 self.optimizer.zero_grad(set_to_none=True)
                 total.backward()
-                grad_norm = torch.nn.utils.clip_grad_norm_(self.parameters, float(s["max_grad_norm"]))
+                grad_norm = torch.nn.utils.clip_grad_norm_(
+                    self.parameters, float(s["max_grad_norm"])
+                )
                 if not torch.isfinite(grad_norm):
                     raise TrainingDivergedError(f"non-finite gradient norm ({grad_norm.item()})")
                 self.optimizer.step()

@@ -21,7 +21,13 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from curriculum_rl.build import ConfigError, EnvFactory, build_curriculum, resolve_env_config, to_container
+from curriculum_rl.build import (
+    ConfigError,
+    EnvFactory,
+    build_curriculum,
+    resolve_env_config,
+    to_container,
+)
 from curriculum_rl.curriculum.curriculum import Curriculum
 from curriculum_rl.curriculum.transition import StageTransition
 from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE
@@ -232,7 +238,9 @@ class Trainer:
         path = save_checkpoint(checkpoint_path(self.run.checkpoints, self.counters.frames), payload)
         self.counters.last_ckpt_frame = self.counters.frames
         prune_checkpoints(
-            self.run.checkpoints, int(self.cfg.checkpoint.keep_last), self._transition_ckpts | {path}
+            self.run.checkpoints,
+            int(self.cfg.checkpoint.keep_last),
+            self._transition_ckpts | {path},
         )
         return path
 
@@ -241,7 +249,9 @@ class Trainer:
         cfg = self.cfg
         resumed = self.resume_payload is not None
         config_file = (
-            self.run.root / f"config.resumed_{self.counters.frames}.yaml" if resumed else self.run.config
+            self.run.root / f"config.resumed_{self.counters.frames}.yaml"
+            if resumed
+            else self.run.config
         )
         config_file.write_text(OmegaConf.to_yaml(cfg, resolve=True))
         if resumed:
@@ -270,7 +280,10 @@ class Trainer:
         self.run.write_timeline(self.curriculum.timeline)
         # Bring the envs and PPO to the current stage (no checkpoint for the run's own start).
         StageTransition(checkpoint=False).apply(
-            self.curriculum, self, self.base_algo, self.counters.frames,
+            self.curriculum,
+            self,
+            self.base_algo,
+            self.counters.frames,
             "resume" if resumed else "run start",
         )
         progress = _progress(cfg, self.counters.frames)
@@ -280,11 +293,16 @@ class Trainer:
                 finished = self._iteration(progress)
             self._final_eval_if_needed()
             self._write_checkpoint()
-            self.run.event("end", frames=self.counters.frames, stage=self.curriculum.index,
-                           curriculum_mastered=self.curriculum.mastered_last)
+            self.run.event(
+                "end",
+                frames=self.counters.frames,
+                stage=self.curriculum.index,
+                curriculum_mastered=self.curriculum.mastered_last,
+            )
         except (TrainingDivergedError, EnvWorkerError) as exc:
-            self.run.event("fault", error=type(exc).__name__, message=str(exc),
-                           frames=self.counters.frames)
+            self.run.event(
+                "fault", error=type(exc).__name__, message=str(exc), frames=self.counters.frames
+            )
             last = sorted(self.run.checkpoints.glob("ckpt_*.pt"))
             hint = f"; the last good checkpoint is {last[-1]}" if last else ""
             raise type(exc)(f"{exc} (at {self.counters.frames} frames){hint}") from exc
@@ -306,7 +324,10 @@ class Trainer:
         batch = self._collect(int(self.ppo.settings["steps_per_env"]))
         t_collect = time.perf_counter() - t0
         obs = batch.get("observation")
-        if not torch.isfinite(obs).all() or not torch.isfinite(batch.get(("next", "observation"))).all():
+        if (
+            not torch.isfinite(obs).all()
+            or not torch.isfinite(batch.get(("next", "observation"))).all()
+        ):
             raise TrainingDivergedError("non-finite observation from the env")
         frames = batch.numel()
         version = batch.get("params_version")
@@ -384,8 +405,14 @@ class Trainer:
                 int(cfg.eval.num_envs), params[0], self.env_config, int(cfg.eval.seed)
             )
         results = evaluate(
-            None, self.actor, params, int(cfg.eval.episodes), int(cfg.eval.num_envs),
-            int(cfg.eval.seed), self.plugin.condition_names, env=self._eval_env,
+            None,
+            self.actor,
+            params,
+            int(cfg.eval.episodes),
+            int(cfg.eval.num_envs),
+            int(cfg.eval.seed),
+            self.plugin.condition_names,
+            env=self._eval_env,
         )
         eval_metrics = results[0].summary("eval/")
         if with_final:
@@ -394,15 +421,16 @@ class Trainer:
             eval_metrics.update(results[0].summary("eval/final/"))
         metrics.update(eval_metrics)
         self.last_metrics = eval_metrics
-        decision = self.curriculum.observe(
-            {**metrics, **eval_metrics}, c.frames_in_stage, c.frames
-        )
+        decision = self.curriculum.observe({**metrics, **eval_metrics}, c.frames_in_stage, c.frames)
         metrics["curriculum/promoted"] = float(decision.promoted)
         if decision.promoted:
             c.frames_in_stage = 0
             self.run.event(
-                "stage_end", stage=decision.from_stage, frames=c.frames,
-                reason=decision.decision.reason, metric=decision.decision.metric,
+                "stage_end",
+                stage=decision.from_stage,
+                frames=c.frames,
+                reason=decision.decision.reason,
+                metric=decision.decision.metric,
                 value=decision.decision.value,
             )
             self.transition.apply(
@@ -417,7 +445,10 @@ class Trainer:
         return decision.finished
 
     def _final_eval_if_needed(self) -> None:
-        if int(self.cfg.eval.every_frames) > 0 and self.counters.last_eval_frame < self.counters.frames:
+        if (
+            int(self.cfg.eval.every_frames) > 0
+            and self.counters.last_eval_frame < self.counters.frames
+        ):
             metrics: dict[str, float] = {}
             self._evaluate_and_observe(metrics)
             self.logger.log(metrics, self.counters.frames)
@@ -448,8 +479,13 @@ def _progress(cfg: Any, initial: int) -> Any:
     from tqdm import tqdm
 
     return tqdm(
-        total=int(cfg.total_frames), initial=initial, unit="frames", unit_scale=True,
-        disable=not cfg.logger.progress, dynamic_ncols=True, smoothing=0.1,
+        total=int(cfg.total_frames),
+        initial=initial,
+        unit="frames",
+        unit_scale=True,
+        disable=not cfg.logger.progress,
+        dynamic_ncols=True,
+        smoothing=0.1,
     )
 
 

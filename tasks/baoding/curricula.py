@@ -42,13 +42,38 @@ METRIC = "eval/solved_fraction"
 
 # The reference lineage, step by step: (frames it ran, best eval score it recorded or None).
 REFERENCE_STEPS: tuple[tuple[float, float | None], ...] = (
-    (10.0e6, None), (4.50e6, 0.91), (4.93e6, 0.92), (5.92e6, 0.93), (10.0e6, 0.92),
-    (4.78e6, 0.99), (1.73e6, 0.97), (10.0e6, 1.00), (10.0e6, 0.99), (4.27e6, 1.00),
-    (6.45e6, 1.00), (6.74e6, 0.99), (8.04e6, 0.98), (7.48e6, 0.98), (7.36e6, 0.99),
-    (5.55e6, 0.98), (2.17e6, 1.00), (5.38e6, 0.96), (3.05e6, 0.94), (10.0e6, 0.96),
-    (3.79e6, 0.91), (8.24e6, 0.67), (5.00e6, 0.55), (1.31e6, 0.52), (1.11e6, 0.50),
-    (8.88e6, 0.46), (30.0e6, 0.65), (5.18e6, 0.62), (0.98e6, 0.70), (32.3e6, None),
-    (50.0e6, 0.72), (19.1e6, 0.73),
+    (10.0e6, None),
+    (4.50e6, 0.91),
+    (4.93e6, 0.92),
+    (5.92e6, 0.93),
+    (10.0e6, 0.92),
+    (4.78e6, 0.99),
+    (1.73e6, 0.97),
+    (10.0e6, 1.00),
+    (10.0e6, 0.99),
+    (4.27e6, 1.00),
+    (6.45e6, 1.00),
+    (6.74e6, 0.99),
+    (8.04e6, 0.98),
+    (7.48e6, 0.98),
+    (7.36e6, 0.99),
+    (5.55e6, 0.98),
+    (2.17e6, 1.00),
+    (5.38e6, 0.96),
+    (3.05e6, 0.94),
+    (10.0e6, 0.96),
+    (3.79e6, 0.91),
+    (8.24e6, 0.67),
+    (5.00e6, 0.55),
+    (1.31e6, 0.52),
+    (1.11e6, 0.50),
+    (8.88e6, 0.46),
+    (30.0e6, 0.65),
+    (5.18e6, 0.62),
+    (0.98e6, 0.70),
+    (32.3e6, None),
+    (50.0e6, 0.72),
+    (19.1e6, 0.73),
 )
 NARROW_RADII = {"x_radius": (0.023, 0.027), "y_radius": (0.025, 0.030)}
 NOMINAL_RADII = {"x_radius": (0.025, 0.025), "y_radius": (0.028, 0.028)}
@@ -94,7 +119,10 @@ class BaodingKnobs:
 
     def final(self, p: BaodingParams) -> BaodingParams:
         target = PHASE_2 if self.phase == 2 else PHASE_1
-        keep = ("finger_noise", *(f.name for f in dataclasses.fields(p) if f.name.startswith("weight_")))
+        keep = (
+            "finger_noise",
+            *(f.name for f in dataclasses.fields(p) if f.name.startswith("weight_")),
+        )
         return dataclasses.replace(target, **{k: getattr(p, k) for k in keep})
 
 
@@ -129,23 +157,44 @@ _LINEAGE_ADJUST: dict[int, dict[str, Any]] = {
     18: {"params": {"period": 20.0, **NARROW_RADII}},
     22: {"params": {"init_angle_limit": 0.6 * PI}, "algo": {"clip_epsilon": 0.2}},
     23: {"params": {"period": 8.0, "finger_noise": 0.2}},
-    24: {"params": {"period": (7.0, 8.0), "finger_noise": 0.1},
-         "algo": {"steps_per_env": 4096, "minibatch_size": 1024}},
+    24: {
+        "params": {"period": (7.0, 8.0), "finger_noise": 0.1},
+        "algo": {"steps_per_env": 4096, "minibatch_size": 1024},
+    },
     25: {"algo": {"entropy_coeff": 0.01}},
-    26: {"params": {"finger_noise": 0.1},
-         "algo": {"lr": 2.5e-4, "minibatch_size": 4096, "entropy_coeff": 2.5e-4}},
+    26: {
+        "params": {"finger_noise": 0.1},
+        "algo": {"lr": 2.5e-4, "minibatch_size": 4096, "entropy_coeff": 2.5e-4},
+    },
 }
 _LINEAGE_AFTER_FINAL: list[dict[str, Any]] = [
     {"name": "final_lr5e-5", "params": {"finger_noise": 0.0}, "algo": {"lr": 5e-5}},
-    {"name": "final_offset_pi_pos10", "params": {
-        "init_angle_limit": PI, "weight_pos_dist_1": 10.0, "weight_pos_dist_2": 10.0,
-        **NARROW_RADII}},
+    {
+        "name": "final_offset_pi_pos10",
+        "params": {
+            "init_angle_limit": PI,
+            "weight_pos_dist_1": 10.0,
+            "weight_pos_dist_2": 10.0,
+            **NARROW_RADII,
+        },
+    },
     {"name": "final_pos10", "params": {"x_radius": (0.020, 0.030), "y_radius": (0.022, 0.032)}},
-    {"name": "final_pos10_small_batch",
-     "algo": {"lr": 2e-5, "steps_per_env": 128, "minibatch_size": 2048, "entropy_coeff": 2.5e-5}},
-    {"name": "final_pos5", "params": {"weight_pos_dist_1": 5.0, "weight_pos_dist_2": 5.0},
-     "algo": {"lr": 5e-5, "clip_epsilon": 0.3, "steps_per_env": 4096, "minibatch_size": 4096,
-              "entropy_coeff": 2.5e-4, "critic_coeff": 1.0}},
+    {
+        "name": "final_pos10_small_batch",
+        "algo": {"lr": 2e-5, "steps_per_env": 128, "minibatch_size": 2048, "entropy_coeff": 2.5e-5},
+    },
+    {
+        "name": "final_pos5",
+        "params": {"weight_pos_dist_1": 5.0, "weight_pos_dist_2": 5.0},
+        "algo": {
+            "lr": 5e-5,
+            "clip_epsilon": 0.3,
+            "steps_per_env": 4096,
+            "minibatch_size": 4096,
+            "entropy_coeff": 2.5e-4,
+            "critic_coeff": 1.0,
+        },
+    },
     {"name": "final_pos5_continued", "description": "the reference resumed step 31"},
 ]
 
@@ -171,8 +220,12 @@ def sds(
         knobs = BaodingKnobs(phase=1)
         promotion = PromotionDefaults(METRIC, 0.9, window, int(min_frames), int(10e6))
         stages = sds_shape(
-            knobs, PHASE_1, promotion, random_phase_speeds=[20, 10, 8],
-            fixed_start_speeds=[7], include_final=True,
+            knobs,
+            PHASE_1,
+            promotion,
+            random_phase_speeds=[20, 10, 8],
+            fixed_start_speeds=[7],
+            include_final=True,
             adjust={1: {"params": {"rsi_probability": 1.0}}},
         )
         stages[-1].criterion = Never()
@@ -180,8 +233,11 @@ def sds(
     if phase != 2:
         raise ValueError(f"phase must be 1 or 2, got {phase}")
     stages = sds_shape(
-        BaodingKnobs(phase=2), dataclasses.replace(PHASE_1, task="ccw"),
-        _promotion(window, min_frames), **_LINEAGE_SHAPE, adjust=_LINEAGE_ADJUST,
+        BaodingKnobs(phase=2),
+        dataclasses.replace(PHASE_1, task="ccw"),
+        _promotion(window, min_frames),
+        **_LINEAGE_SHAPE,
+        adjust=_LINEAGE_ADJUST,
         after_final=_LINEAGE_AFTER_FINAL,
     )
     assert len(stages) == len(REFERENCE_STEPS)
@@ -207,21 +263,35 @@ def _tail(phase: int) -> dict[str, Any]:
 
 
 def _ablation(
-    phase: int, random_phase_speeds: Sequence[Any], fixed_start_speeds: Sequence[Any],
-    threshold: float, window: int, min_frames: int, max_frames: int,
+    phase: int,
+    random_phase_speeds: Sequence[Any],
+    fixed_start_speeds: Sequence[Any],
+    threshold: float,
+    window: int,
+    min_frames: int,
+    max_frames: int,
 ) -> list[Stage]:
     knobs = BaodingKnobs(phase=phase)
     base = PHASE_1 if phase == 1 else dataclasses.replace(PHASE_1, task="random")
     promotion = PromotionDefaults(METRIC, threshold, window, int(min_frames), int(max_frames))
-    stages = sds_shape(knobs, base, promotion, random_phase_speeds=random_phase_speeds,
-                       fixed_start_speeds=fixed_start_speeds, include_hold=False,
-                       **_tail(phase))
+    stages = sds_shape(
+        knobs,
+        base,
+        promotion,
+        random_phase_speeds=random_phase_speeds,
+        fixed_start_speeds=fixed_start_speeds,
+        include_hold=False,
+        **_tail(phase),
+    )
     stages[-1].criterion = Never()
     return stages
 
 
 def location_only(
-    phase: int = 2, threshold: float = 0.8, window: int = 3, min_frames: int = 1_000_000,
+    phase: int = 2,
+    threshold: float = 0.8,
+    window: int = 3,
+    min_frames: int = 1_000_000,
     max_frames: int = 10_000_000,
 ) -> list[Stage]:
     """Figure 1G "location only": full speed from many start locations, no speed ramp.
@@ -234,7 +304,10 @@ def location_only(
 
 
 def speed_only(
-    phase: int = 2, threshold: float = 0.8, window: int = 3, min_frames: int = 1_000_000,
+    phase: int = 2,
+    threshold: float = 0.8,
+    window: int = 3,
+    min_frames: int = 1_000_000,
     max_frames: int = 10_000_000,
 ) -> list[Stage]:
     """Figure 1G "speed only": the target speed rises from the single fixed start.
@@ -242,7 +315,9 @@ def speed_only(
     No hold and no random phases: Phase I runs periods 20, 10, 8, 7 then the task; Phase II
     the lineage's fixed-start periods 30 ... 4.5–5.5 s then the SDS randomisation stages.
     """
-    speeds = [20, 10, 8, 7] if phase == 1 else [30, 25, 20, 15, *_LINEAGE_SHAPE["fixed_start_speeds"]]
+    speeds = (
+        [20, 10, 8, 7] if phase == 1 else [30, 25, 20, 15, *_LINEAGE_SHAPE["fixed_start_speeds"]]
+    )
     return _ablation(phase, [], speeds, threshold, window, min_frames, max_frames)
 
 

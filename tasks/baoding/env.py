@@ -37,6 +37,15 @@ import math
 
 import mujoco
 import numpy as np
+
+from curriculum_rl.envs.batched import (
+    CONDITION,
+    EPISODE_LENGTH,
+    EPISODE_RETURN,
+    UNSTABLE,
+    StepResult,
+)
+from curriculum_rl.envs.mujoco_batch import MujocoBatch, muscle_ctrl, spawn_generators
 from curriculum_rl_tasks import myohand
 from curriculum_rl_tasks.baoding import model as scene_lib
 from curriculum_rl_tasks.baoding.params import (
@@ -52,15 +61,6 @@ from curriculum_rl_tasks.baoding.params import (
     BaodingParams,
     period_range,
 )
-
-from curriculum_rl.envs.batched import (
-    CONDITION,
-    EPISODE_LENGTH,
-    EPISODE_RETURN,
-    UNSTABLE,
-    StepResult,
-)
-from curriculum_rl.envs.mujoco_batch import MujocoBatch, muscle_ctrl, spawn_generators
 
 NU = myohand.NUM_MUSCLES
 NJ = myohand.NUM_JOINTS

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+
 from curriculum_rl_tasks import myohand
 from curriculum_rl_tasks.baoding.params import (
     NOMINAL_BALL_FRICTION,

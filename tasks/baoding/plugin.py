@@ -36,7 +36,9 @@ PLUGIN = TaskPlugin(
     env_config_type=BaodingEnvConfig,
     make_env=make_env,
     metrics=(
-        MetricSpec("solved_fraction", "fraction of the 200 steps with both balls on target (Eq. 1)"),
+        MetricSpec(
+            "solved_fraction", "fraction of the 200 steps with both balls on target (Eq. 1)"
+        ),
         MetricSpec("effort", "mean over steps of ||muscle activation|| / 39", False),
     ),
     primary_metric="solved_fraction",

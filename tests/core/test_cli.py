@@ -20,8 +20,9 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def run_cli(*args, cwd=None, env=None, check=True, cmd=CLI):
-    out = subprocess.run([*cmd, *args], capture_output=True, text=True, cwd=cwd, env=env,
-                         timeout=600)
+    out = subprocess.run(
+        [*cmd, *args], capture_output=True, text=True, cwd=cwd, env=env, timeout=600
+    )
     if check and out.returncode != 0:
         raise AssertionError(f"exit {out.returncode}\nstdout:\n{out.stdout}\nstderr:\n{out.stderr}")
     return out
@@ -68,8 +69,14 @@ def test_smoke_training_run_writes_a_complete_run_directory(tmp_path):
 
 def test_multirun_runs_every_combination(tmp_path):
     require_pointmass()
-    run_cli("-m", "task=pointmass", "curriculum=distance,none", *TINY, "total_frames=800",
-            f"hydra.sweep.dir={tmp_path / 'sweep'}")
+    run_cli(
+        "-m",
+        "task=pointmass",
+        "curriculum=distance,none",
+        *TINY,
+        "total_frames=800",
+        f"hydra.sweep.dir={tmp_path / 'sweep'}",
+    )
     runs = sorted(p.name for p in (tmp_path / "sweep").iterdir() if p.is_dir())
     assert len(runs) == 2 and "curriculum=none" in runs[1]
     for run in runs:
@@ -79,14 +86,21 @@ def test_multirun_runs_every_combination(tmp_path):
 def test_a_run_killed_after_a_checkpoint_resumes_to_the_same_stage_and_frames(tmp_path):
     """Frame-budget promotion makes both runs' stage sequence deterministic in frames."""
     require_pointmass()
-    common = ["task=pointmass", "curriculum=budget", *TINY, "task.env.episode_steps=50",
-              "curriculum.params.frames_per_stage=1600", "total_frames=5600",
-              "checkpoint.every_frames=800"]
+    common = [
+        "task=pointmass",
+        "curriculum=budget",
+        *TINY,
+        "task.env.episode_steps=50",
+        "curriculum.params.frames_per_stage=1600",
+        "total_frames=5600",
+        "checkpoint.every_frames=800",
+    ]
     straight = tmp_path / "straight"
     run_cli(*common, f"run_dir={straight}")
     killed = tmp_path / "killed"
-    proc = subprocess.Popen([*CLI, *common, f"run_dir={killed}"], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [*CLI, *common, f"run_dir={killed}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     deadline = time.time() + 300
     target = killed / "checkpoints" / "ckpt_000000002400.pt"
     while not target.exists() and time.time() < deadline and proc.poll() is None:
@@ -110,22 +124,45 @@ def test_the_console_script_works_after_a_non_editable_install_from_any_director
     """Build a wheel, install it (no deps) into a fresh target and run it from elsewhere."""
     require_pointmass()
     wheels = tmp_path / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                    "-q", "-w", str(wheels), str(REPO)], check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(REPO)],
+        check=True,
+        capture_output=True,
+    )
     target = tmp_path / "site"
     (wheel,) = wheels.glob("curriculum_rl-*.whl")
-    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target",
-                    str(target), str(wheel)], check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--no-deps",
+            "-q",
+            "--target",
+            str(target),
+            str(wheel),
+        ],
+        check=True,
+        capture_output=True,
+    )
     env = {**os.environ, "PYTHONPATH": str(target)}
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    where = subprocess.run([sys.executable, "-c", "import curriculum_rl.conf as c; print(c.__file__)"],
-                           capture_output=True, text=True, env=env, cwd=elsewhere, check=True)
+    where = subprocess.run(
+        [sys.executable, "-c", "import curriculum_rl.conf as c; print(c.__file__)"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=elsewhere,
+        check=True,
+    )
     assert where.stdout.startswith(str(target)), where.stdout
     script = target / "bin" / "curriculum-rl"
     assert script.exists()
-    out = run_cli("task=pointmass", "mode=show", cwd=elsewhere, env=env,
-                  cmd=[sys.executable, str(script)])
+    out = run_cli(
+        "task=pointmass", "mode=show", cwd=elsewhere, env=env, cmd=[sys.executable, str(script)]
+    )
     assert "distance_1" in out.stdout
     out = run_cli("--list-tasks", cwd=elsewhere, env=env, cmd=[sys.executable, str(script)])
     assert "baoding" in out.stdout
@@ -134,16 +171,26 @@ def test_the_console_script_works_after_a_non_editable_install_from_any_director
 
 def test_parallel_multirun_with_the_joblib_launcher(tmp_path):
     require_pointmass()
-    out = run_cli("-m", "hydra/launcher=local_parallel", "task=pointmass",
-                  "curriculum=distance,none", *TINY, "total_frames=800",
-                  f"hydra.sweep.dir={tmp_path / 'sweep'}")
-    assert "Joblib" in out.stdout + out.stderr or "joblib" in (tmp_path / "sweep" / "multirun.yaml").read_text()
+    out = run_cli(
+        "-m",
+        "hydra/launcher=local_parallel",
+        "task=pointmass",
+        "curriculum=distance,none",
+        *TINY,
+        "total_frames=800",
+        f"hydra.sweep.dir={tmp_path / 'sweep'}",
+    )
+    assert (
+        "Joblib" in out.stdout + out.stderr
+        or "joblib" in (tmp_path / "sweep" / "multirun.yaml").read_text()
+    )
     runs = [p for p in (tmp_path / "sweep").iterdir() if p.is_dir()]
     assert len(runs) == 2 and all((r / "timeline.csv").exists() for r in runs)
 
 
 def test_the_slurm_launcher_preset_composes():
     require_pointmass()
-    out = run_cli("hydra/launcher=slurm", "task=pointmass", "hydra.launcher.partition=cpu",
-                  "--cfg", "hydra")
+    out = run_cli(
+        "hydra/launcher=slurm", "task=pointmass", "hydra.launcher.partition=cpu", "--cfg", "hydra"
+    )
     assert "submitit_folder" in out.stdout and "partition: cpu" in out.stdout

@@ -57,8 +57,16 @@ def test_unknown_override_keys_fail_naming_the_valid_keys(override, message):
 
 
 def test_task_specific_subtrees_and_group_choices_are_left_to_later_checks():
-    check_override_keys(["task=x", "curriculum=y", "task.env.anything=1",
-                         "curriculum.params.threshold=0.5", "hydra.run.dir=/tmp/x", "seed=3"])
+    check_override_keys(
+        [
+            "task=x",
+            "curriculum=y",
+            "task.env.anything=1",
+            "curriculum.params.threshold=0.5",
+            "hydra.run.dir=/tmp/x",
+            "seed=3",
+        ]
+    )
 
 
 def test_plugin_level_values_are_checked_with_their_choices():
@@ -76,11 +84,13 @@ def test_plugin_level_values_are_checked_with_their_choices():
 
 def test_explicit_stage_lists_replace_the_generator():
     require_pointmass()
-    cfg = compose([
-        "task=pointmass",
-        "+curriculum.stages=[{name: near, params: {target_distance: 0.1}},"
-        "{name: far, params: {target_distance: 3.0}, promote: {threshold: 0.3}}]",
-    ])
+    cfg = compose(
+        [
+            "task=pointmass",
+            "+curriculum.stages=[{name: near, params: {target_distance: 0.1}},"
+            "{name: far, params: {target_distance: 3.0}, promote: {threshold: 0.3}}]",
+        ]
+    )
     cur = build_curriculum(load_task("pointmass"), cfg.curriculum)
     assert [s.name for s in cur.stages] == ["near", "far"]
     assert "0.3" in cur.stages[1].criterion.describe()

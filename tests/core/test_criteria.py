@@ -91,8 +91,12 @@ def test_state_dict_round_trip_continues_identically(criterion):
 
 def test_criterion_from_config_builds_nested_criteria_and_rejects_bad_input():
     c = criterion_from_config(
-        {"any": [{"threshold": {"metric": M, "threshold": 0.9, "window": 2}},
-                 {"frame_budget": {"frames": "5e6"}}]}
+        {
+            "any": [
+                {"threshold": {"metric": M, "threshold": 0.9, "window": 2}},
+                {"frame_budget": {"frames": "5e6"}},
+            ]
+        }
     )
     assert isinstance(c, AnyOf) and c.criteria[1].frames == 5_000_000
     with pytest.raises(ValueError, match="unknown criterion kind 'treshold'"):

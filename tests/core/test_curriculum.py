@@ -175,13 +175,24 @@ class Knobs:
 
 def test_sds_shape_orders_static_then_dynamic_then_randomisation():
     stages = sds_shape(
-        Knobs(), Params(), PromotionDefaults(M, 0.9),
-        random_phase_speeds=[1, 2], fixed_start_speeds=[3], target_levels=[0.5],
+        Knobs(),
+        Params(),
+        PromotionDefaults(M, 0.9),
+        random_phase_speeds=[1, 2],
+        fixed_start_speeds=[3],
+        target_levels=[0.5],
         physics_levels=[0.5],
     )
     names = [s.name for s in stages]
-    assert names == ["01_hold", "02_speed_1_rp", "03_speed_2_rp", "04_speed_3",
-                     "05_targets_0.5", "06_physics_0.5", "07_final"]
+    assert names == [
+        "01_hold",
+        "02_speed_1_rp",
+        "03_speed_2_rp",
+        "04_speed_3",
+        "05_targets_0.5",
+        "06_physics_0.5",
+        "07_final",
+    ]
     assert stages[0].params.speed == 0 and stages[0].params.random_phase
     assert stages[3].params == Params(1.0, 3.0, False, 0.0)
     assert stages[-1].params == Params(1.0, 5.0, False, 1.0)
@@ -191,18 +202,29 @@ def test_sds_shape_orders_static_then_dynamic_then_randomisation():
 
 def test_sds_shape_adjustments_carry_forward_and_after_final_stages_accumulate():
     stages = sds_shape(
-        Knobs(), Params(), PromotionDefaults(M, 0.9),
-        random_phase_speeds=[1], fixed_start_speeds=[2, 3],
-        adjust={2: {"params": {"noise": 0.5}, "algo": {"lr": 1e-3}},
-                "04_speed_3": {"promote": {"threshold": 0.4}}},
+        Knobs(),
+        Params(),
+        PromotionDefaults(M, 0.9),
+        random_phase_speeds=[1],
+        fixed_start_speeds=[2, 3],
+        adjust={
+            2: {"params": {"noise": 0.5}, "algo": {"lr": 1e-3}},
+            "04_speed_3": {"promote": {"threshold": 0.4}},
+        },
         after_final=[{"name": "longer", "params": {"distance": 2.0}}],
     )
     assert [s.params.noise for s in stages[:4]] == [0.0, 0.5, 0.5, 0.5]
     assert stages[1].algo == {"lr": 1e-3} and "0.4" in stages[3].criterion.describe()
     assert stages[-1].name == "06_longer" and stages[-1].params.distance == 2.0
     with pytest.raises(ValueError, match="adjust names stages that do not exist"):
-        sds_shape(Knobs(), Params(), PromotionDefaults(), random_phase_speeds=[],
-                  fixed_start_speeds=[1], adjust={9: {}})
+        sds_shape(
+            Knobs(),
+            Params(),
+            PromotionDefaults(),
+            random_phase_speeds=[],
+            fixed_start_speeds=[1],
+            adjust={9: {}},
+        )
 
 
 def test_single_stage_is_the_none_ablation():

@@ -19,8 +19,17 @@ def faulty(monkeypatch):
 
 
 def cfg(*extra):
-    return compose(["task=pointmass", "task.name=faulty", "curriculum.name=budget",
-                    "task.env.episode_steps=50", *TINY, "checkpoint.every_frames=800", *extra])
+    return compose(
+        [
+            "task=pointmass",
+            "task.name=faulty",
+            "curriculum.name=budget",
+            "task.env.episode_steps=50",
+            *TINY,
+            "checkpoint.every_frames=800",
+            *extra,
+        ]
+    )
 
 
 @pytest.mark.parametrize(
@@ -42,8 +51,10 @@ def test_non_finite_values_stop_the_run_and_keep_the_last_good_checkpoint(tmp_pa
 
 def test_a_dead_env_worker_is_reported_with_its_cause(tmp_path):
     with pytest.raises(EnvWorkerError, match="simulated simulator crash"):
-        train(cfg("total_frames=8000", "collector.workers=2",
-                  "curriculum.params.raise_after=120"), tmp_path / "run")
+        train(
+            cfg("total_frames=8000", "collector.workers=2", "curriculum.params.raise_after=120"),
+            tmp_path / "run",
+        )
     assert any(e["event"] == "fault" for e in load_events(tmp_path / "run" / "events.jsonl"))
 
 
@@ -53,8 +64,7 @@ def test_an_in_process_env_error_keeps_its_own_type_and_message(tmp_path):
 
 
 def test_instabilities_end_episodes_are_counted_and_never_stop_the_run(tmp_path):
-    result = train(cfg("total_frames=2400", "curriculum.params.unstable_every=3"),
-                   tmp_path / "run")
+    result = train(cfg("total_frames=2400", "curriculum.params.unstable_every=3"), tmp_path / "run")
     assert result.frames == 2400
     unstable = read_metrics(tmp_path / "run" / "metrics.csv")["train/unstable_episodes"]
     assert sum(v for _, v in unstable) > 0

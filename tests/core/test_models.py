@@ -60,8 +60,9 @@ def nets():
     return actor, critic
 
 
-@pytest.mark.parametrize(("b", "t", "reset_p"), [(4, 23, 0.0), (4, 23, 0.15), (4, 23, 0.5),
-                                                 (8, 96, 0.05)])  # the last needs several buckets
+@pytest.mark.parametrize(
+    ("b", "t", "reset_p"), [(4, 23, 0.0), (4, 23, 0.15), (4, 23, 0.5), (8, 96, 0.05)]
+)  # the last needs several buckets
 def test_sequence_mode_matches_step_mode_across_resets(nets, b, t, reset_p):
     actor, critic = nets
     obs = torch.randn(b, t, 5)
@@ -91,22 +92,35 @@ def test_clip_ppo_loss_sees_ratio_one_on_fresh_data(nets):
         ref = rollout_step_by_step(actor, critic, obs, is_init)
     data = TensorDict(
         {
-            "observation": obs, "is_init": is_init, "actor_h": ref["h"], "actor_c": ref["c"],
-            "critic_h": ref["ch"], "critic_c": ref["cc"], "action": ref["action"],
+            "observation": obs,
+            "is_init": is_init,
+            "actor_h": ref["h"],
+            "actor_c": ref["c"],
+            "critic_h": ref["ch"],
+            "critic_c": ref["cc"],
+            "action": ref["action"],
             LOG_PROB_KEY: gaussian_log_prob(ref["action"], ref["loc"], ref["scale"]),
-            "advantage": torch.randn(b, t, 1), "value_target": torch.randn(b, t, 1),
+            "advantage": torch.randn(b, t, 1),
+            "value_target": torch.randn(b, t, 1),
             "state_value": ref["value"],
         },
         batch_size=[b, t],
     )
-    loss = ClipPPOLoss(loss_actor(actor), SequenceCritic(critic), clip_epsilon=0.2,
-                       functional=False, loss_critic_type="l2")
+    loss = ClipPPOLoss(
+        loss_actor(actor),
+        SequenceCritic(critic),
+        clip_epsilon=0.2,
+        functional=False,
+        loss_critic_type="l2",
+    )
     loss.set_keys(sample_log_prob=LOG_PROB_KEY)
     out = loss(data)
     assert float(out["clip_fraction"]) == 0.0
     assert float(out["max_ratio"]) == pytest.approx(1.0, abs=1e-4)
     out["loss_objective"].backward()
-    assert actor.head.mean.weight.grad is not None and actor.trunk.lstm.weight_ih_l0.grad is not None
+    assert (
+        actor.head.mean.weight.grad is not None and actor.trunk.lstm.weight_ih_l0.grad is not None
+    )
 
 
 def test_gaussian_log_prob_matches_torch():

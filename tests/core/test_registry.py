@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from curriculum_rl import TaskPlugin, list_tasks, load_task
+from curriculum_rl import TaskPlugin, load_task
 from curriculum_rl.registry import BrokenPluginError, TaskNotFoundError
 from tests.helpers import add_test_plugin, require_pointmass
 
@@ -28,7 +28,9 @@ def test_load_task_returns_the_plugin_and_unknown_names_list_the_installed_ones(
     require_pointmass()
     plugin = load_task("pointmass")
     assert isinstance(plugin, TaskPlugin) and plugin.name == "pointmass"
-    with pytest.raises(TaskNotFoundError, match="unknown task 'nope'; installed tasks: .*pointmass"):
+    with pytest.raises(
+        TaskNotFoundError, match="unknown task 'nope'; installed tasks: .*pointmass"
+    ):
         load_task("nope")
 
 
@@ -48,7 +50,16 @@ def test_plugin_definitions_are_validated():
     class P:
         x: int = 0
 
-    kwargs = dict(name="t", description="", params_type=P, env_config_type=P, make_env=None,
-                  metrics=(), primary_metric="m", curricula={"c": list}, default_curriculum="c")
+    kwargs = dict(
+        name="t",
+        description="",
+        params_type=P,
+        env_config_type=P,
+        make_env=None,
+        metrics=(),
+        primary_metric="m",
+        curricula={"c": list},
+        default_curriculum="c",
+    )
     with pytest.raises(ValueError, match="primary_metric 'm' is not one of its metrics"):
         TaskPlugin(**kwargs)

@@ -79,8 +79,13 @@ def test_a_collector_carries_recurrent_state_and_resets_it_at_episode_starts():
     shapes = {k: (1, 8) for k in ("actor_h", "actor_c", "critic_h", "critic_c")}
     factory = EnvFactory(make_env, PointMassParams(), PointMassEnvConfig(episode_steps=5))
     env = _worker_env(factory, 3, 0, shapes, 0)
-    collector = Collector(env, CollectorPolicy(actor, critic), frames_per_batch=3 * 12,
-                          total_frames=-1, trust_policy=True)
+    collector = Collector(
+        env,
+        CollectorPolicy(actor, critic),
+        frames_per_batch=3 * 12,
+        total_frames=-1,
+        trust_policy=True,
+    )
     batch = next(iter(collector))
     collector.shutdown()
     assert batch.shape == (3, 12)

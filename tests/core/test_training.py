@@ -21,8 +21,16 @@ def faulty(monkeypatch):
 
 def faulty_cfg(*extra):
     # 50-step episodes and 50-step rollouts of 8 envs: episodes end exactly at batch ends.
-    return compose(["task=pointmass", "task.name=faulty", "curriculum.name=budget",
-                    "task.env.episode_steps=50", *TINY, *extra])
+    return compose(
+        [
+            "task=pointmass",
+            "task.name=faulty",
+            "curriculum.name=budget",
+            "task.env.episode_steps=50",
+            *TINY,
+            *extra,
+        ]
+    )
 
 
 def test_budget_promotions_apply_params_and_algo_overrides(faulty, tmp_path):
@@ -52,9 +60,15 @@ def test_budget_promotions_apply_params_and_algo_overrides(faulty, tmp_path):
 def test_frames_under_an_old_stage_do_not_count_for_the_new_one(faulty, tmp_path):
     # 25-step rollouts (200 frames): the promotion at 600 frames (step 75) falls in the middle
     # of the envs' second episodes, which finish under stage 0 during the next rollout.
-    cfg = faulty_cfg("total_frames=1200", "curriculum.params.frames=600",
-                     "collector.rollout_length=25", "algo.steps_per_env=25",
-                     "algo.sequence_length=25", "algo.minibatch_size=200", "eval.every_frames=200")
+    cfg = faulty_cfg(
+        "total_frames=1200",
+        "curriculum.params.frames=600",
+        "collector.rollout_length=25",
+        "algo.steps_per_env=25",
+        "algo.sequence_length=25",
+        "algo.minibatch_size=200",
+        "eval.every_frames=200",
+    )
     train(cfg, tmp_path / "run")
     series = dict(read_metrics(tmp_path / "run" / "metrics.csv")["curriculum/frames_in_stage"])
     assert [series[f] for f in (200, 400, 600)] == [200, 400, 0]  # promoted at 600
@@ -63,23 +77,37 @@ def test_frames_under_an_old_stage_do_not_count_for_the_new_one(faulty, tmp_path
 
 def test_run_directory_holds_config_metrics_timeline_checkpoints_and_figure(tmp_path):
     require_pointmass()
-    cfg = compose(["task=pointmass", *TINY, "total_frames=2400", "logger.plot=true",
-                   "eval.final_task=true"])
+    cfg = compose(
+        ["task=pointmass", *TINY, "total_frames=2400", "logger.plot=true", "eval.final_task=true"]
+    )
     result = train(cfg, tmp_path / "run")
     run = tmp_path / "run"
-    for name in ("config.yaml", "metrics.csv", "timeline.csv", "events.jsonl",
-                 "learning_curve.png"):
+    for name in (
+        "config.yaml",
+        "metrics.csv",
+        "timeline.csv",
+        "events.jsonl",
+        "learning_curve.png",
+    ):
         assert (run / name).is_file(), name
     metrics = read_metrics(run / "metrics.csv")
     prefixes = {k.split("/")[0] for k in metrics}
     assert prefixes == {"train", "eval", "curriculum", "time"}
-    for key in ("eval/solved_fraction", "eval/solved_fraction_sem", "eval/final/solved_fraction",
-                "train/loss_objective", "train/episode_return", "time/fps"):
+    for key in (
+        "eval/solved_fraction",
+        "eval/solved_fraction_sem",
+        "eval/final/solved_fraction",
+        "train/loss_objective",
+        "train/episode_return",
+        "time/fps",
+    ):
         assert key in metrics, key
     assert result.frames == 2400
     path, payload = load_checkpoint(run)
     assert payload["counters"]["frames"] == 2400
-    assert {"actor", "critic", "optimizer", "reward_scaler", "curriculum", "rng", "config"} <= set(payload)
+    assert {"actor", "critic", "optimizer", "reward_scaler", "curriculum", "rng", "config"} <= set(
+        payload
+    )
     assert "obs_norm.mean" in " ".join(payload["actor"])  # normaliser statistics are saved
 
 
@@ -120,9 +148,17 @@ def test_unknown_curriculum_for_the_task_fails_before_any_work(tmp_path):
 def test_timeline_reports_the_promoting_metric(tmp_path):
     require_pointmass()
     # a threshold of 0 promotes at the first full window: the mechanics, not the learning
-    cfg = compose(["task=pointmass", *TINY, "total_frames=2400",
-                   "curriculum.params.threshold=0.0", "curriculum.params.final_threshold=0.0",
-                   "curriculum.params.window=1", "curriculum.after_last=stop"])
+    cfg = compose(
+        [
+            "task=pointmass",
+            *TINY,
+            "total_frames=2400",
+            "curriculum.params.threshold=0.0",
+            "curriculum.params.final_threshold=0.0",
+            "curriculum.params.window=1",
+            "curriculum.after_last=stop",
+        ]
+    )
     result = train(cfg, tmp_path / "run")
     rows = read_timeline(tmp_path / "run" / "timeline.csv")
     assert result.curriculum_finished and len(rows) == 3

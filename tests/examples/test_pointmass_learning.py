@@ -15,8 +15,16 @@ from tests.helpers import compose, require_pointmass
 def test_pointmass_learns_and_promotes_through_all_stages(tmp_path):
     require_pointmass()
     start = time.time()
-    cfg = compose(["task=pointmass", "curriculum=distance", "total_frames=400000",
-                   "curriculum.after_last=stop", "logger.progress=false", "seed=1"])
+    cfg = compose(
+        [
+            "task=pointmass",
+            "curriculum=distance",
+            "total_frames=400000",
+            "curriculum.after_last=stop",
+            "logger.progress=false",
+            "seed=1",
+        ]
+    )
     result = train(cfg, tmp_path / "run")
     minutes = (time.time() - start) / 60
     timeline = read_timeline(tmp_path / "run" / "timeline.csv")
@@ -26,5 +34,7 @@ def test_pointmass_learns_and_promotes_through_all_stages(tmp_path):
     last = read_metrics(tmp_path / "run" / "metrics.csv")["eval/solved_fraction"][-1][1]
     assert last >= 0.55
     assert minutes < 10, f"took {minutes:.1f} min"
-    print(f"promoted through 3 stages in {result.frames} frames, {minutes:.1f} min; "
-          f"final eval solved fraction {last:.3f}")
+    print(
+        f"promoted through 3 stages in {result.frames} frames, {minutes:.1f} min; "
+        f"final eval solved fraction {last:.3f}"
+    )

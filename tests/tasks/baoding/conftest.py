@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+
 from curriculum_rl_tasks.baoding.env import OBS_LAYOUT, BaodingEnv
 from curriculum_rl_tasks.baoding.model import TARGET_CENTER
 from curriculum_rl_tasks.baoding.params import PHASE_1, BaodingEnvConfig

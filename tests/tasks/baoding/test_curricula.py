@@ -26,22 +26,37 @@ def test_sds_default_is_the_32_step_reference_lineage():
     assert periods[5:12] == [10.0, 9.0, 8.0, 7.0, 7.0, 6.0, 5.0]
     assert all(s.params.rsi_probability == 0.0 for s in stages[5:])
     assert periods[12:14] == [(4.5, 5.0), (4.5, 5.5)]
-    assert stages[14].params.overlap_probability == 0.9 and stages[14].params.init_angle_limit is None
+    assert (
+        stages[14].params.overlap_probability == 0.9 and stages[14].params.init_angle_limit is None
+    )
     limits = [s.params.init_angle_limit for s in stages[15:22]]
-    assert limits == pytest.approx([0.05 * PI, 0.1 * PI, 0.33 * PI, 0.5 * PI, 0.6 * PI, 0.8 * PI, 0.6 * PI])
+    assert limits == pytest.approx(
+        [0.05 * PI, 0.1 * PI, 0.33 * PI, 0.5 * PI, 0.6 * PI, 0.8 * PI, 0.6 * PI]
+    )
     assert periods[16:22] == [25.0, 20.0, 20.0, 20.0, 20.0, 20.0]
     full = stages[21].params  # step 22: full physics randomisation
     assert (full.ball_mass, full.ball_radius, full.ball_friction_delta) == (
-        PHASE_2.ball_mass, PHASE_2.ball_radius, PHASE_2.ball_friction_delta)
+        PHASE_2.ball_mass,
+        PHASE_2.ball_radius,
+        PHASE_2.ball_friction_delta,
+    )
     assert [s.params.finger_noise for s in stages[22:27]] == [0.2, 0.1, 0.1, 0.1, 0.0]
     assert stages[25].params.period == (4.0, 6.0) and stages[25].params.task == "random"
-    assert stages[27].params.weight_pos_dist_1 == 10.0 and stages[30].params.weight_pos_dist_1 == 5.0
+    assert (
+        stages[27].params.weight_pos_dist_1 == 10.0 and stages[30].params.weight_pos_dist_1 == 5.0
+    )
 
 
 def test_sds_carries_the_late_ppo_setting_changes():
     cur = Curriculum(curricula.sds())
-    base = {"lr": 2.55673e-5, "clip_epsilon": 0.3, "entropy_coeff": 3.62109e-6,
-            "steps_per_env": 128, "minibatch_size": 32, "critic_coeff": 0.835671}
+    base = {
+        "lr": 2.55673e-5,
+        "clip_epsilon": 0.3,
+        "entropy_coeff": 3.62109e-6,
+        "steps_per_env": 128,
+        "minibatch_size": 32,
+        "critic_coeff": 0.835671,
+    }
 
     def settings(step):
         cur.index = step - 1
@@ -89,7 +104,10 @@ def test_phase_1_sds_and_the_ablations():
 def test_gymnasium_ids_make_phase_1_and_2_envs():
     import curriculum_rl_tasks.baoding  # noqa: F401  (registers the ids)
 
-    for env_id, task in (("curriculum_rl/BaodingP1-v0", "ccw"), ("curriculum_rl/BaodingP2-v0", "random")):
+    for env_id, task in (
+        ("curriculum_rl/BaodingP1-v0", "ccw"),
+        ("curriculum_rl/BaodingP2-v0", "random"),
+    ):
         env = gym.make(env_id)
         obs, _ = env.reset(seed=0)
         assert obs.shape == (86,) and env.action_space.shape == (39,)

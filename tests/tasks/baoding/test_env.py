@@ -9,12 +9,12 @@ import math
 import mujoco
 import numpy as np
 import pytest
+
+from curriculum_rl.envs.batched import CONDITION, BatchedEnv, episode_keys
 from curriculum_rl_tasks import myohand
 from curriculum_rl_tasks.baoding import model as bm
 from curriculum_rl_tasks.baoding.env import OBS_LAYOUT
 from curriculum_rl_tasks.baoding.params import CCW, CW, HOLD, PHASE_1, PHASE_2, START_ANGLE
-
-from curriculum_rl.envs.batched import CONDITION, BatchedEnv, episode_keys
 
 from .conftest import NO_DROP, J, random_actions, target_angle, target_local, wrap
 

@@ -22,14 +22,28 @@ def run(*args, env=None):
 @pytest.fixture(scope="module")
 def checkpoint(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("baoding") / "run"
-    run("task=baoding", f"run_dir={run_dir}", "total_frames=1024", "collector.num_envs=8",
-        "algo.minibatch_size=256", "algo.epochs=1", "eval.every_frames=0", "logger.progress=false")
+    run(
+        "task=baoding",
+        f"run_dir={run_dir}",
+        "total_frames=1024",
+        "collector.num_envs=8",
+        "algo.minibatch_size=256",
+        "algo.epochs=1",
+        "eval.every_frames=0",
+        "logger.progress=false",
+    )
     return run_dir
 
 
 def test_eval_reports_overall_and_per_condition(checkpoint):
-    out = run("task=baoding", "mode=eval", f"evaluate.checkpoint={checkpoint}", "evaluate.on=P2",
-              "evaluate.episodes=6", "evaluate.num_envs=3")
+    out = run(
+        "task=baoding",
+        "mode=eval",
+        f"evaluate.checkpoint={checkpoint}",
+        "evaluate.on=P2",
+        "evaluate.episodes=6",
+        "evaluate.num_envs=3",
+    )
     assert "baoding on P2: 6 episodes" in out and "solved_fraction" in out and "± " in out
     summary = json.loads((checkpoint / "eval" / "P2" / "summary.json").read_text())
     metrics = summary["metrics"]
@@ -41,11 +55,21 @@ def test_eval_reports_overall_and_per_condition(checkpoint):
     assert len(rows) == 7 and rows[0].startswith("episode,episode_return")
 
 
-@pytest.mark.skipif(ctypes.util.find_library("OSMesa") is None,
-                    reason="offscreen rendering needs libOSMesa (apt-get install libosmesa6)")
+@pytest.mark.skipif(
+    ctypes.util.find_library("OSMesa") is None,
+    reason="offscreen rendering needs libOSMesa (apt-get install libosmesa6)",
+)
 def test_eval_records_a_video_of_one_episode(checkpoint):
     env = {**os.environ, "MUJOCO_GL": "osmesa"}
-    out = run("task=baoding", "mode=eval", f"evaluate.checkpoint={checkpoint}", "evaluate.on=P1",
-              "evaluate.episodes=2", "evaluate.num_envs=2", "evaluate.video=true", env=env)
+    out = run(
+        "task=baoding",
+        "mode=eval",
+        f"evaluate.checkpoint={checkpoint}",
+        "evaluate.on=P1",
+        "evaluate.episodes=2",
+        "evaluate.num_envs=2",
+        "evaluate.video=true",
+        env=env,
+    )
     video = [line.split(": ", 1)[1] for line in out.splitlines() if line.startswith("video: ")]
     assert video and os.path.getsize(video[0]) > 10_000

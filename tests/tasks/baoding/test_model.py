@@ -8,6 +8,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+
 from curriculum_rl_tasks import myohand
 from curriculum_rl_tasks.baoding import model as bm
 from curriculum_rl_tasks.baoding.params import START_ANGLE

@@ -6,6 +6,7 @@ import dataclasses
 import math
 
 import pytest
+
 from curriculum_rl_tasks.baoding.params import (
     NOMINAL_BALL_FRICTION,
     PHASE_1,

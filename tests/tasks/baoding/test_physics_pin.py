@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+
 from curriculum_rl_tasks.baoding.env import BaodingEnv
 from curriculum_rl_tasks.baoding.params import PHASE_1
 

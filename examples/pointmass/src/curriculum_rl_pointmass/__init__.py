@@ -1,1 +1,2 @@
-"""Example third-party task plugin for curriculum-rl (installed on its own, found by entry point)."""
+"""Example third-party task plugin for curriculum-rl (installed on its own, found by its
+entry point)."""

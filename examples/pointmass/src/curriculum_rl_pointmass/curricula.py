@@ -26,9 +26,7 @@ def distance(
         min_frames: frames a stage trains before it can be promoted.
         max_frames: frame budget after which a stage is promoted anyway (``None``: no limit).
     """
-    promotion = PromotionDefaults(
-        "eval/solved_fraction", threshold, window, min_frames, max_frames
-    )
+    promotion = PromotionDefaults("eval/solved_fraction", threshold, window, min_frames, max_frames)
     entries = [
         {
             "name": f"distance_{d:g}",
