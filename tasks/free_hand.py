@@ -1,0 +1,533 @@
+"""Batched-env machinery shared by the object-free MyoHand tasks (``hand_pose``, ``hand_reach``).
+
+Both tasks are MyoSuite ``arm/pose.py`` / ``arm/reach.py`` envs on the composed myo-sim hand
+(:data:`curriculum_rl_tasks.myohand.COMPOSED`): no object, no contacts, timestep 0.002 s, frame
+skip 10 (50 Hz control), 100-step episodes. They differ only in what the error vector is (target
+joint angles - joint angles, or target fingertip positions - fingertip positions), in one extra
+observation block (the fingertip positions of reach) and in their reward and failure terms, so
+:class:`FreeHandEnv` does everything else once:
+
+* ``N`` simulators in a :class:`~curriculum_rl.envs.mujoco_batch.MujocoBatch`, stepped
+  ``frame_skip`` substeps per control step on its thread pool, ordered so that the post-step
+  kinematics come for free (:meth:`FreeHandEnv._step_one`); the post-step state (qpos, qvel, act,
+  and what the task needs besides) is copied out by the worker right after its physics;
+* observation ``[head, hand_qvel_dt, *task blocks, error, act]`` (``head`` = the 23 joint angles,
+  or with ``observation="proprio"`` the 39 muscle lengths, velocities and forces), float32;
+* reward ``sum_k w_k r_k`` over the task's terms, per-env weights taken from the episode's params;
+* termination on the task's failure condition or a physics instability, truncation at
+  ``episode_steps``;
+* episode statistics ``solved_fraction`` (solved steps / ``episode_steps``: steps an early
+  termination cuts off count as unsolved, like Baoding's Equation 1), the error norm of the last
+  step (``<task>_error``), ``effort`` (mean over the episode's steps of ``||act|| / 39``), plus
+  ``episode_return``, ``episode_length`` and ``unstable``;
+* the optional ``RecordableEnv`` hooks and the target sites for rendering.
+
+Semantics as in Baoding: :meth:`FreeHandEnv.reset` before the first step; ``set_params`` applies at
+each env's next reset; an env whose episode ended is not stepped again until it is reset (same
+observation, zero reward, same flags and statistics); an unstable env ends its episode with
+``terminated`` and ``unstable = 1`` and keeps its last finite observation.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE, StepResult
+from curriculum_rl.envs.mujoco_batch import (
+    MUSCLE_ACTION_MAPPINGS,
+    MujocoBatch,
+    is_unstable,
+    muscle_ctrl,
+    spawn_generators,
+)
+from curriculum_rl_tasks import myohand
+
+NU = myohand.NUM_MUSCLES
+NJ = myohand.NUM_JOINTS
+NTIP = len(myohand.TIP_SITES)
+OBSERVATIONS = ("joints", "proprio")
+TARGET_SITE_SUFFIX = "_target"
+
+
+@dataclass(frozen=True)
+class FreeHandEnvConfig:
+    """Run-wide options of the object-free hand tasks (not changed by curriculum stages)."""
+
+    # "joints" (MyoSuite's layout) or "proprio" (the joint angles replaced by the 39 muscle
+    # lengths, velocities and forces at the post-step state).
+    observation: str = "joints"
+    # "sigmoid" (MyoSuite: 1/(1+exp(-5(a-0.5)))) or "linear" ((a+1)/2) muscle excitation map.
+    action_mapping: str = "sigmoid"
+    # Threads stepping the physics of the batch (mj_step releases the GIL).
+    physics_threads: int = 1
+    # Physics substeps per control step (0.002 s each: 50 Hz control).
+    frame_skip: int = 10
+    # Control steps per episode (truncation).
+    episode_steps: int = 100
+    # The hand build (curriculum_rl_tasks.myohand.HandOptions); the defaults are COMPOSED,
+    # MyoSuite's `hand_pose` recipe. Inertia floor (kg m^2) of every body, None = myo-sim's.
+    hand_inertia_floor: float | None = None
+    # "none" (no colliders, as MyoSuite's composed hand), "legacy", "myosim" or "palm".
+    hand_collision: str = "none"
+    # solimp of the hand's collision geoms; None keeps myo-sim's.
+    hand_skin_solimp: tuple[float, ...] | None = None
+    # Restore the legacy lunate mass (~14.2 g of pruned wrap geometry).
+    hand_lunate_phantom_mass: bool = False
+    # Place the forearm where MyoSuite puts it (the legacy world frame the reach boxes are in).
+    hand_legacy_placement: bool = True
+    # Legacy radius inertia instead of myo-sim's 1e-3 floor.
+    hand_legacy_radius_inertia: bool = False
+    # Legacy thumb-CMC ranges and little-finger DIP axis (MyoSuite's composed hand has
+    # myo-sim's; the pose targets assume them).
+    hand_legacy_kinematics: bool = False
+
+    def __post_init__(self) -> None:
+        if isinstance(self.hand_skin_solimp, list):  # from YAML / OmegaConf
+            object.__setattr__(self, "hand_skin_solimp", tuple(self.hand_skin_solimp))
+        if self.hand_collision not in myohand.COLLISION_MODES:
+            raise ValueError(
+                f"hand_collision must be one of {myohand.COLLISION_MODES}, "
+                f"got {self.hand_collision!r}"
+            )
+        if self.observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {OBSERVATIONS}, got {self.observation!r}")
+        if self.action_mapping not in MUSCLE_ACTION_MAPPINGS:
+            raise ValueError(
+                f"action_mapping must be one of {MUSCLE_ACTION_MAPPINGS}, "
+                f"got {self.action_mapping!r}"
+            )
+        if self.physics_threads < 1 or self.frame_skip < 1 or self.episode_steps < 1:
+            raise ValueError("physics_threads, frame_skip and episode_steps must be >= 1")
+
+    @property
+    def hand(self) -> myohand.HandOptions:
+        """The :class:`~curriculum_rl_tasks.myohand.HandOptions` these fields describe."""
+        return myohand.HandOptions(
+            inertia_floor=self.hand_inertia_floor,
+            collision=self.hand_collision,
+            skin_solimp=self.hand_skin_solimp,  # type: ignore[arg-type]
+            lunate_phantom_mass=self.hand_lunate_phantom_mass,
+            legacy_placement=self.hand_legacy_placement,
+            legacy_radius_inertia=self.hand_legacy_radius_inertia,
+            legacy_kinematics=self.hand_legacy_kinematics,
+        )
+
+
+@dataclass(frozen=True)
+class FreeHandScene:
+    """A compiled object-free hand model and the indices the envs need.
+
+    Attributes:
+        model: the compiled model (shared read-only by all envs of a batch).
+        tip_site: ``[5]`` ids of the fingertip sites (:data:`myohand.TIP_SITES` order).
+        target_site: ``[5]`` ids of the world target sites (rendering only; never read).
+        tip0: ``[5, 3]`` fingertip world positions at qpos0 (the open hand, MyoSuite's start).
+        jnt_range: ``[23, 2]`` joint ranges.
+    """
+
+    model: mujoco.MjModel
+    tip_site: np.ndarray
+    target_site: np.ndarray
+    tip0: np.ndarray
+    jnt_range: np.ndarray
+
+
+# Colours of the five target sites (MyoSuite's `hand_pose` recipe).
+_TARGET_RGBA = (
+    (0.8, 0.0, 0.0, 0.8), (0.0, 0.8, 0.0, 0.8), (0.0, 0.0, 0.8, 0.8),
+    (0.8, 0.8, 0.0, 0.8), (0.8, 0.0, 0.8, 0.8),
+)  # fmt: skip
+
+
+def build_free_hand_spec(hand: myohand.HandOptions, timestep: float = 0.002) -> mujoco.MjSpec:
+    """The hand plus one world target site per fingertip (``<tip>_target``, for rendering)."""
+    spec = myohand.build_hand_spec(hand)
+    spec.option.timestep = timestep
+    for tip, rgba in zip(myohand.TIP_SITES, _TARGET_RGBA, strict=True):
+        site = spec.worldbody.add_site()
+        site.name = tip + TARGET_SITE_SUFFIX
+        # Off the world origin: at pos 0 the compiler marks the site "same frame" as the world
+        # body and kinematics would ignore later site_pos writes (MyoSuite uses this offset too).
+        site.pos = [0.0, 0.0, 0.002]
+        site.type = mujoco.mjtGeom.mjGEOM_SPHERE
+        site.size = [0.005, 0.005, 0.005]
+        site.rgba = list(rgba)
+    return spec
+
+
+@functools.lru_cache(maxsize=8)
+def compile_free_hand(hand: myohand.HandOptions, timestep: float = 0.002) -> FreeHandScene:
+    """Compile :func:`build_free_hand_spec` once per build (cached: envs share it read-only)."""
+    model = myohand.compile_spec(build_free_hand_spec(hand, timestep))
+    if model.nq != NJ or model.nu != NU:
+        raise RuntimeError(f"expected a 23-joint, 39-muscle hand, got nq={model.nq}, nu={model.nu}")
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    tips = np.array([model.site(n).id for n in myohand.TIP_SITES])
+    return FreeHandScene(
+        model=model,
+        tip_site=tips,
+        target_site=np.array([model.site(n + TARGET_SITE_SUFFIX).id for n in myohand.TIP_SITES]),
+        tip0=data.site_xpos[tips].copy(),
+        jnt_range=model.jnt_range[:NJ].copy(),
+    )
+
+
+def scale(u: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """``U(low, high)`` from ``U(0, 1)`` draws ``u`` (exact where ``low == high``)."""
+    return np.where(low == high, low, low + (high - low) * u)
+
+
+class FreeHandEnv:
+    """``num_envs`` object-free MyoHand simulators stepped together (a ``BatchedEnv``).
+
+    Subclasses set the class attributes and implement the hooks:
+
+    * ``reward_terms`` (names, in the order of the weight vector), ``error_name`` /
+      ``error_size`` (the error observation block), ``task_blocks`` (extra observation blocks
+      placed before the error), ``needs_tips`` (fingertip positions gathered after each step),
+      ``draw_size`` (uniform draws per reset), ``params_type``;
+    * :meth:`_draw` (per-reset task draws; returns the start joint angles),
+      :meth:`_error` (the error vectors of some envs), :meth:`_score` (terms, solved, failed),
+      :meth:`_task_obs` (values of ``task_blocks``) and :meth:`_target_tips` (rendering).
+
+    Args:
+        num_envs: number of simulators.
+        params: task parameters of the first episodes (see :meth:`set_params`).
+        config: run-wide options (observation variant, action map, threads, hand build).
+        seed: seed of the per-env random generators (see :meth:`seed`).
+        scene: the compiled hand (see :func:`compile_free_hand`).
+    """
+
+    reward_terms: tuple[str, ...] = ()
+    error_name = "error"
+    error_size = 0
+    task_blocks: tuple[tuple[str, int], ...] = ()
+    needs_tips = False
+    draw_size = 0
+    params_type: type = object
+    metric_names: tuple[str, ...] = ("solved_fraction", "error", "effort")
+    has_conditions = False
+
+    def __init__(
+        self, num_envs: int, params: Any, config: FreeHandEnvConfig, seed: int, scene: FreeHandScene
+    ) -> None:
+        self.config = cfg = config
+        self.scene = scene
+        self.sim = MujocoBatch(scene.model, num_envs, cfg.physics_threads)
+        self.num_envs = n = int(num_envs)
+        self.action_size = NU
+        self.layout = self.obs_layout(cfg.observation)
+        self.observation_size = self.layout["act"].stop
+        self.max_episode_steps = cfg.episode_steps
+        self.frame_skip = cfg.frame_skip
+        self.dt = cfg.frame_skip * scene.model.opt.timestep
+        self._proprio = cfg.observation == "proprio"
+        self._pending = self._check_params(params)
+        self.params: list[Any] = [self._pending] * n
+
+        nterms = len(self.reward_terms)
+        self.weights = np.zeros((n, nterms))
+        # Episode progress.
+        self.counter = np.zeros(n, dtype=np.int64)
+        self.episode_return = np.zeros(n)
+        self.solved_steps = np.zeros(n)
+        self.effort_sum = np.zeros(n)
+        self.ep_unstable = np.zeros(n)
+        self.error_norm = np.zeros(n)  # the last step's error norm
+        self.terms = np.zeros((n, nterms))  # the last step's reward terms
+        # Envs start "not running": call reset() first (stepping them before is a no-op).
+        self.done = np.ones(n, dtype=bool)
+        self.terminated = np.zeros(n, dtype=bool)
+        self.truncated = np.zeros(n, dtype=bool)
+        # Post-step buffers filled by the physics workers.
+        self.qpos = np.zeros((n, NJ))
+        self.qvel = np.zeros((n, NJ))
+        self.act = np.zeros((n, NU))
+        self.tips = np.zeros((n, 3 * NTIP))
+        self._tips3 = self.tips.reshape(n, NTIP, 3)  # a view, for np.take(out=...)
+        self._unstable = np.zeros(n, dtype=bool)
+        self.muscle = np.zeros((n, 3, NU)) if self._proprio else None
+        self.obs = np.zeros((n, self.observation_size), dtype=np.float32)
+        self._ctrl = np.zeros((n, NU))
+        self._tip_site = scene.tip_site
+        self._scratch: mujoco.MjData | None = None
+        self.seed(seed)
+
+    # ------------------------------------------------------------------------------ layout
+
+    @classmethod
+    def obs_layout(cls, observation: str = "joints") -> dict[str, slice]:
+        """Observation layout (name -> slice) of variant ``observation``."""
+        if observation == "joints":
+            head: tuple[tuple[str, int], ...] = (("hand_qpos", NJ),)
+        elif observation == "proprio":
+            head = (("muscle_length", NU), ("muscle_velocity", NU), ("muscle_force", NU))
+        else:
+            raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
+        blocks = (
+            *head, ("hand_qvel_dt", NJ), *cls.task_blocks, (cls.error_name, cls.error_size),
+            ("act", NU),
+        )  # fmt: skip
+        out, start = {}, 0
+        for name, size in blocks:
+            out[name] = slice(start, start + size)
+            start += size
+        return out
+
+    # ----------------------------------------------------------------------------- protocol
+
+    def seed(self, seed: int) -> None:
+        """Re-seed: env ``i`` draws from ``SeedSequence(seed).spawn(N)[i]``."""
+        self.rngs = spawn_generators(seed, self.num_envs)
+
+    def set_params(self, params: Any) -> None:
+        """Use ``params`` from each env's next :meth:`reset` on (never mid-episode)."""
+        self._pending = self._check_params(params)
+
+    def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
+        """Start new episodes where ``mask`` is true (all if ``None``); return ``[N, obs]``."""
+        idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
+        for i in idx:
+            self._reset_one(int(i))
+        if idx.size:
+            self._write_obs(idx, self._error(idx))
+        return self.obs.copy()
+
+    def step(self, action: np.ndarray) -> StepResult:
+        """Advance every running env by one control step (``frame_skip`` physics substeps)."""
+        n = self.num_envs
+        action = np.asarray(action, dtype=np.float64).reshape(n, NU)
+        muscle_ctrl(action, self.config.action_mapping, out=self._ctrl)
+        idx = np.flatnonzero(~self.done)
+        reward = np.zeros(n, dtype=np.float32)
+        if idx.size:
+            self._unstable[idx] = False
+            self.sim.map(self._step_one, idx)
+            self.counter[idx] += 1
+            reward[idx] = self._advance(idx, self._unstable[idx])
+        episode = {
+            EPISODE_RETURN: self.episode_return.copy(),
+            EPISODE_LENGTH: self.counter.astype(np.float64),
+            UNSTABLE: self.ep_unstable.copy(),
+            "solved_fraction": self.solved_steps / self.max_episode_steps,
+            self.metric_names[1]: self.error_norm.copy(),
+            "effort": self.effort_sum / np.maximum(self.counter, 1),
+        }
+        return StepResult(
+            self.obs.copy(), reward, self.terminated.copy(), self.truncated.copy(), episode
+        )
+
+    def close(self) -> None:
+        """Stop the physics threads."""
+        self.sim.close()
+
+    # --------------------------------------------------------------- RecordableEnv (optional)
+
+    def step_record(self) -> dict[str, np.ndarray]:
+        """The last step's hand state, muscle excitations/activations and reward terms."""
+        out = {
+            "qpos": self.qpos.copy(),
+            "qvel": self.qvel.copy(),
+            "ctrl": self._ctrl.copy(),
+            "muscle_act": self.act.copy(),
+        }
+        if self.needs_tips:
+            out["tip_pos"] = self.tips.copy()
+        for k, name in enumerate(self.reward_terms):
+            out[f"reward/{name}"] = self.terms[:, k].copy()
+        return out
+
+    def episode_record(self) -> dict[str, np.ndarray]:
+        """The running episodes' draws (task-specific)."""
+        return {}
+
+    # ------------------------------------------------------------------------------ render
+
+    def sync_target_sites(self, i: int) -> mujoco.MjModel:
+        """Write env ``i``'s targets into its model's five target sites (e.g. to render it).
+
+        Stepping never reads these sites and the model may be shared with other envs, so call
+        this right before rendering env ``i``.
+        """
+        model = self.sim.models[i]
+        model.site_pos[self.scene.target_site] = self._target_tips(i)
+        return model
+
+    def _tips_at(self, i: int, qpos: np.ndarray) -> np.ndarray:
+        """``[5, 3]`` fingertip world positions of env ``i``'s model at joint angles ``qpos``."""
+        model = self.sim.models[i]
+        if self._scratch is None:
+            self._scratch = mujoco.MjData(model)
+        self._scratch.qpos[:NJ] = qpos
+        mujoco.mj_kinematics(model, self._scratch)
+        return self._scratch.site_xpos[self._tip_site].copy()
+
+    # --------------------------------------------------------------------------- task hooks
+
+    def _draw(self, i: int, params: Any, u: np.ndarray) -> np.ndarray:
+        """Store env ``i``'s episode draws (targets, thresholds) from ``params`` and the
+        ``draw_size`` uniforms ``u``; return its start joint angles ``[23]``."""
+        raise NotImplementedError
+
+    def _error(self, sel: slice | np.ndarray) -> np.ndarray:
+        """The error vectors (target - current) of envs ``sel`` from the gathered state."""
+        raise NotImplementedError
+
+    def _score(
+        self, sel: slice | np.ndarray, dist: np.ndarray, act_norm: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(terms [n, T], solved [n], failed [n])`` of envs ``sel`` after a step."""
+        raise NotImplementedError
+
+    def _task_obs(self, rows: slice | np.ndarray) -> tuple[np.ndarray, ...]:
+        """Values of ``task_blocks`` for envs ``rows``."""
+        return ()
+
+    def _target_tips(self, i: int) -> np.ndarray:
+        """``[5, 3]`` world positions the target sites of env ``i`` show."""
+        raise NotImplementedError
+
+    # ---------------------------------------------------------------------------- internals
+
+    def _check_params(self, params: Any) -> Any:
+        if not isinstance(params, self.params_type):
+            raise TypeError(
+                f"{type(self).__name__} params must be {self.params_type.__name__}, "
+                f"got {type(params).__name__}"
+            )
+        return params
+
+    def _reset_one(self, i: int) -> None:
+        p = self._pending
+        self.params[i] = p
+        # One draw of all uniforms in a fixed layout, whatever the params: the stream never
+        # depends on branches (and one generator call is cheaper than many).
+        u = self.rngs[i].random(self.draw_size)
+        self.sim.reset_data(i)
+        m, d = self.sim.models[i], self.sim.datas[i]
+        d.qpos[:NJ] = self._draw(i, p, u)
+        self.counter[i] = 0
+        self.episode_return[i] = 0.0
+        self.solved_steps[i] = 0.0
+        self.effort_sum[i] = 0.0
+        self.ep_unstable[i] = 0.0
+        self.terms[i] = 0.0
+        self.done[i] = self.terminated[i] = self.truncated[i] = False
+        mujoco.mj_step1(m, d)  # the post-reset state, as _step_one leaves every step
+        self._gather(i, m, d)
+        self.error_norm[i] = np.linalg.norm(self._error(np.array([i]))[0])
+
+    def _step_one(self, i: int) -> None:
+        """One control step of env ``i`` (worker thread), leaving the post-step state computed.
+
+        ``mj_step2 · mj_step x (frame_skip - 1) · mj_step1`` runs the same substeps as
+        ``mj_step(m, d, frame_skip)`` (bit-identical for the Euler integrator, tested); each
+        substep's ``mj_step1`` part (kinematics, tendons, velocities) is done at the end of the
+        previous one instead, so after the last substep the positions the observation needs
+        (fingertips, muscle lengths) are those of the final state at no extra cost, where
+        MyoSuite runs a whole ``mj_forward``. :meth:`_reset_one` runs the first ``mj_step1``.
+        """
+        m, d = self.sim.models[i], self.sim.datas[i]
+        d.ctrl[:] = self._ctrl[i]
+        mujoco.mj_step2(m, d)
+        if self.frame_skip > 1:
+            mujoco.mj_step(m, d, self.frame_skip - 1)
+        mujoco.mj_step1(m, d)
+        if is_unstable(d, check_finite=False):
+            self._unstable[i] = True
+        self._gather(i, m, d)
+
+    def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """Copy what the observation needs out of env ``i``'s data (after ``mj_step1``)."""
+        if self._proprio:
+            # Lengths and velocities are current after mj_step1; forces need the actuation
+            # stage (with the step's controls; mj_step2 recomputes it with the next ones).
+            mujoco.mj_fwdActuation(m, d)
+            self.muscle[i, 0] = d.actuator_length
+            self.muscle[i, 1] = d.actuator_velocity
+            self.muscle[i, 2] = d.actuator_force
+        if self.needs_tips:
+            np.take(d.site_xpos, self._tip_site, axis=0, out=self._tips3[i])
+        self.qpos[i] = d.qpos
+        self.qvel[i] = d.qvel
+        self.act[i] = d.act
+
+    def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
+        """Reward, termination, episode bookkeeping and observations of the stepped envs ``idx``."""
+        # Plain slices when every env ran (the usual case): no fancy-index copies.
+        sel = slice(None) if idx.size == self.num_envs else idx
+        unstable = (
+            unstable | ~np.isfinite(self.qpos[sel]).all(1) | ~np.isfinite(self.qvel[sel]).all(1)
+        )
+        err = self._error(sel)
+        dist = np.sqrt(np.einsum("ij,ij->i", err, err))
+        act = self.act[sel]
+        act_norm = np.sqrt(np.einsum("ij,ij->i", act, act)) / NU
+        terms, solved, failed = self._score(sel, dist, act_norm)
+        if unstable.any():  # an unstable step earns nothing (all terms 0)
+            terms[unstable] = 0.0
+            act_norm[unstable] = 0.0
+            dist[unstable] = self.error_norm[sel][unstable]  # keep the last finite error
+            solved &= ~unstable
+        reward = np.einsum("ij,ij->i", self.weights[sel], terms)
+        self.terms[sel] = terms
+        self.episode_return[sel] += reward
+        self.solved_steps[sel] += solved
+        self.effort_sum[sel] += act_norm
+        self.error_norm[sel] = dist
+        terminated = failed | unstable
+        truncated = (self.counter[sel] >= self.max_episode_steps) & ~terminated
+        self.terminated[sel] = terminated
+        self.truncated[sel] = truncated
+        self.done[sel] = terminated | truncated
+        self.ep_unstable[sel] = unstable
+
+        # Observations; an unstable env keeps its previous (finite) one.
+        if unstable.any():
+            good = ~unstable
+            self._write_obs(np.arange(self.num_envs)[sel][good], err[good])
+        else:
+            self._write_obs(sel, err)
+        return reward
+
+    def _write_obs(self, rows: slice | np.ndarray, err: np.ndarray) -> None:
+        """Observation rows of envs ``rows`` from the gathered state and their errors."""
+        lay, obs = self.layout, self.obs
+        if self._proprio:
+            obs[rows, lay["muscle_length"]] = self.muscle[rows, 0]
+            obs[rows, lay["muscle_velocity"]] = self.muscle[rows, 1]
+            obs[rows, lay["muscle_force"]] = self.muscle[rows, 2]
+        else:
+            obs[rows, lay["hand_qpos"]] = self.qpos[rows]
+        obs[rows, lay["hand_qvel_dt"]] = self.qvel[rows] * self.dt
+        for (name, _), value in zip(self.task_blocks, self._task_obs(rows), strict=True):
+            obs[rows, lay[name]] = value
+        obs[rows, lay[self.error_name]] = err
+        obs[rows, lay["act"]] = self.act[rows]
+
+
+_RENDERERS: dict[tuple[int, int, int], Any] = {}
+
+
+def render_env(env: FreeHandEnv, index: int = 0, width: int = 480, height: int = 360) -> np.ndarray:
+    """An RGB frame of env ``index`` with its five targets drawn (needs an OpenGL backend, e.g.
+    ``MUJOCO_GL=osmesa``)."""
+    model = env.sync_target_sites(index)
+    data = env.sim.datas[index]
+    key = (id(model), width, height)
+    renderer = _RENDERERS.get(key)
+    if renderer is None:
+        renderer = _RENDERERS[key] = mujoco.Renderer(model, height=height, width=width)
+    camera = mujoco.MjvCamera()
+    mujoco.mjv_defaultFreeCamera(model, camera)
+    mujoco.mj_kinematics(model, data)
+    camera.lookat[:] = data.site_xpos[env.scene.tip_site].mean(axis=0)
+    camera.distance, camera.elevation, camera.azimuth = 0.3, -25.0, 180.0
+    renderer.update_scene(data, camera)
+    return renderer.render().copy()

@@ -1,0 +1,45 @@
+"""Hand pose (MyoSuite ``myoHandPoseRandom-v0``) on myo-sim's composed MyoHand, as a batched env.
+
+Importing this package is cheap: nothing is compiled until an env is built; it registers the
+gymnasium ids ``curriculum_rl/HandPose-v0`` (MyoSuite's task) and
+``curriculum_rl/HandPoseHalfRange-v0`` (the paper's control task). The pieces live in
+
+* :mod:`.params` -- :class:`HandPoseParams` (curriculum knobs), :class:`HandPoseEnvConfig`
+  (run-wide options), the presets :data:`MYOSUITE` and :data:`PAPER`;
+* :mod:`.model` -- the MuJoCo scene;
+* :mod:`.env` -- :class:`HandPoseEnv` and the factory :func:`make_env`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from curriculum_rl.envs.gym_adapter import register_gym_ids
+
+# gymnasium.make("curriculum_rl/HandPose-v0") after importing this package (id -> variant).
+GYM_IDS = {
+    "curriculum_rl/HandPose-v0": "myosuite",
+    "curriculum_rl/HandPoseHalfRange-v0": "paper",
+}
+register_gym_ids("hand_pose", GYM_IDS)
+
+_EXPORTS = {
+    "HandPoseParams": "params",
+    "HandPoseEnvConfig": "params",
+    "MYOSUITE": "params",
+    "PAPER": "params",
+    "HandPoseEnv": "env",
+    "make_env": "env",
+    "OBS_LAYOUT": "env",
+}
+
+__all__ = sorted([*_EXPORTS, "GYM_IDS"])
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        import importlib
+
+        module = importlib.import_module(f"{__name__}.{_EXPORTS[name]}")
+        return getattr(module, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,334 @@
+"""HandPoseEnv semantics: layout, target/start sampling, reward, termination, metrics, seeding."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from curriculum_rl.envs.batched import BatchedEnv, RecordableEnv, episode_keys
+from curriculum_rl.envs.mujoco_batch import muscle_ctrl
+from curriculum_rl_tasks.hand_pose.env import OBS_LAYOUT
+from curriculum_rl_tasks.hand_pose.params import ASL_HIGH, ASL_LOW, MYOSUITE, PAPER
+
+from .conftest import J, random_actions
+
+DT = 0.02
+LO, HI = np.array(ASL_LOW), np.array(ASL_HIGH)
+
+
+def test_protocol(make_env) -> None:
+    env = make_env(3)
+    assert isinstance(env, BatchedEnv) and isinstance(env, RecordableEnv)
+    assert (env.observation_size, env.action_size, env.max_episode_steps) == (108, 39, 100)
+    assert env.dt == pytest.approx(DT) and env.scene.model.opt.timestep == 0.002
+    assert episode_keys(env) == (
+        "episode_return", "episode_length", "unstable", "solved_fraction", "pose_error", "effort"
+    )  # fmt: skip
+    obs = env.reset()
+    assert obs.shape == (3, 108) and obs.dtype == np.float32
+    result = env.step(np.zeros((3, 39)))
+    assert set(result.episode) == set(episode_keys(env))
+    assert result.reward.shape == (3,) and result.reward.dtype == np.float32
+
+
+def _check_layout(env, obs: np.ndarray, i: int) -> None:  # noqa: ANN001
+    """Every slice of env ``i``'s observation against an independent read of its MjData."""
+    d = env.sim.datas[i]
+    o = obs[i].astype(np.float64)
+    tol = dict(abs=2e-6, rel=1e-6)
+    assert o[J["hand_qpos"]] == pytest.approx(d.qpos, **tol)
+    assert o[J["hand_qvel_dt"]] == pytest.approx(d.qvel * DT, **tol)
+    assert o[J["pose_err"]] == pytest.approx(env.target[i] - d.qpos, **tol)
+    assert o[J["act"]] == pytest.approx(d.act, **tol)
+
+
+def test_observation_layout(make_env) -> None:
+    assert [(k, s.start, s.stop) for k, s in J.items()] == [
+        ("hand_qpos", 0, 23), ("hand_qvel_dt", 23, 46), ("pose_err", 46, 69), ("act", 69, 108),
+    ]  # fmt: skip
+    env = make_env(2)
+    obs = env.reset()
+    _check_layout(env, obs, 0)
+    assert not obs[:, J["hand_qvel_dt"]].any() and not obs[:, J["act"]].any()
+    actions = random_actions(2)
+    for _ in range(4):
+        obs = env.step(next(actions)).observation
+    for i in range(2):
+        _check_layout(env, obs, i)
+    assert obs[:, J["act"]].min() > 0.0 and np.abs(obs[:, J["hand_qvel_dt"]]).max() > 0.0
+
+
+def test_proprio_variant(make_env) -> None:
+    env = make_env(2, observation="proprio")
+    layout = OBS_LAYOUT["proprio"]
+    assert env.observation_size == 202 and layout["act"] == slice(163, 202)
+    env.reset()
+    actions = random_actions(2)
+    for _ in range(3):
+        obs = env.step(next(actions)).observation
+    d = copy.copy(env.sim.datas[1])
+    mujoco.mj_forward(env.sim.models[1], d)  # the exact post-step muscle state
+    o = obs[1].astype(np.float64)
+    assert o[layout["muscle_length"]] == pytest.approx(d.actuator_length, rel=1e-6, abs=1e-7)
+    assert o[layout["muscle_velocity"]] == pytest.approx(d.actuator_velocity, rel=1e-5, abs=1e-6)
+    assert o[layout["muscle_force"]] == pytest.approx(d.actuator_force, rel=1e-5, abs=1e-4)
+    assert o[layout["pose_err"]] == pytest.approx(env.target[1] - d.qpos, abs=2e-6)
+
+
+def test_stepping_is_plain_mj_step(make_env) -> None:
+    """The split control step (mj_step2, mj_step x 9, mj_step1) equals mj_step(m, d, 10)."""
+    env = make_env(2, seed=5)
+    env.reset()
+    m = env.sim.models[0]
+    ref = mujoco.MjData(m)
+    ref.qpos[:] = env.sim.datas[0].qpos
+    actions = random_actions(2)
+    for _ in range(20):
+        a = next(actions)
+        env.step(a)
+        ref.ctrl[:] = muscle_ctrl(a[0])
+        mujoco.mj_step(m, ref, 10)
+    d = env.sim.datas[0]
+    assert np.array_equal(d.qpos, ref.qpos) and np.array_equal(d.qvel, ref.qvel)
+    assert np.array_equal(d.act, ref.act) and d.time == ref.time
+
+
+def test_action_mappings(make_env) -> None:
+    a = np.linspace(-1.0, 1.0, 39)[None].repeat(2, 0)
+    a[1, :3] = (-5.0, 5.0, 0.5)  # out of range: clipped
+    for mapping, want in (
+        ("sigmoid", 1.0 / (1.0 + np.exp(-5.0 * (np.clip(a, -1, 1) - 0.5)))),
+        ("linear", (np.clip(a, -1, 1) + 1.0) / 2.0),
+    ):
+        env = make_env(2, action_mapping=mapping)
+        env.reset()
+        env.step(a)
+        for i in range(2):
+            assert env.sim.datas[i].ctrl == pytest.approx(want[i], rel=1e-12)
+
+
+def test_myosuite_sampling(make_env) -> None:
+    env = make_env(32)
+    obs = env.reset().astype(np.float64)
+    lo, hi = env.scene.jnt_range.T
+    start = obs[:, J["hand_qpos"]]
+    assert np.array_equal(env.start_qpos, env.init_qpos)  # init_distance 1: no SDS blend
+    assert ((start >= lo - 1e-6) & (start <= hi + 1e-6)).all()
+    assert (np.ptp(start, axis=0) > 0.6 * (hi - lo)).all()  # spread over the full ranges
+    target = env.target
+    assert ((target >= LO - 1e-12) & (target <= HI + 1e-12)).all()
+    spread = np.ptp(target, axis=0)
+    assert (spread[HI > LO] > 0.6 * (HI - LO)[HI > LO]).all()
+    assert not target[:, [0, 1, 2, 12]].any()  # joints the ASL poses never move
+    assert obs[:, J["pose_err"]] == pytest.approx(target - start, abs=2e-6)
+
+
+def test_paper_variant_is_half_range_around_rest(make_env) -> None:
+    env = make_env(32, PAPER)
+    obs = env.reset().astype(np.float64)
+    assert not obs[:, J["hand_qpos"]].any()  # the hand starts at rest (qpos0)
+    t = env.target
+    assert ((t >= 0.5 * LO - 1e-12) & (t <= 0.5 * HI + 1e-12)).all()
+    moving = HI > LO
+    assert (np.ptp(t, axis=0)[moving] > 0.3 * (HI - LO)[moving]).all()
+
+
+@pytest.mark.parametrize("start", ["random", "rest"])
+def test_target_distance_is_measured_from_the_start(make_env, start: str) -> None:
+    d = 0.3
+    env = make_env(16, dataclasses.replace(MYOSUITE, target_distance=d, start=start))
+    env.reset()
+    full = env.start_qpos + (env.target - env.start_qpos) / d  # the full-range draw
+    assert ((full >= LO - 1e-9) & (full <= HI + 1e-9)).all()
+    zero = make_env(4, dataclasses.replace(MYOSUITE, target_distance=0.0, start=start))
+    obs = zero.reset()
+    assert np.abs(obs[:, J["pose_err"]]).max() < 1e-6  # targets on the start pose
+
+
+def test_init_distance_is_the_sds_reset(make_env) -> None:
+    d = 0.25
+    env = make_env(8, dataclasses.replace(MYOSUITE, init_distance=d))
+    obs = env.reset().astype(np.float64)
+    want = (1 - d) * env.target + d * env.start_qpos
+    assert obs[:, J["hand_qpos"]] == pytest.approx(want, abs=1e-6)
+    on_target = make_env(2, dataclasses.replace(MYOSUITE, init_distance=0.0))
+    assert np.abs(on_target.reset()[:, J["pose_err"]]).max() < 1e-6
+
+
+def test_reward_terms(make_env) -> None:
+    params = dataclasses.replace(
+        MYOSUITE, start="rest", target_distance=0.5, init_distance=0.1, pose_threshold=0.3,
+        far_threshold=5.0, weight_solved=3.0, weight_act_reg=0.7,
+    )  # fmt: skip
+    env = make_env(4, params)
+    env.reset()
+    actions = random_actions(4)
+    seen = set()
+    for _ in range(20):
+        r = env.step(0.2 * next(actions) - 0.6)
+        o = r.observation.astype(np.float64)
+        e = np.linalg.norm(o[:, J["pose_err"]], axis=1)
+        act = np.linalg.norm(o[:, J["act"]], axis=1) / 39
+        bonus = (e < 0.3) + (e < 0.45).astype(float)
+        want = -e + 4.0 * bonus - 50.0 * (e > 5.0) - 0.7 * act + 3.0 * (e < 0.3)
+        assert r.reward == pytest.approx(want, abs=1e-4)
+        seen |= set(bonus.tolist())
+    assert 2.0 in seen and len(seen) >= 2  # both bonuses paid, and not always
+
+
+def test_far_error_terminates(make_env) -> None:
+    params = dataclasses.replace(MYOSUITE, pose_threshold=0.1, far_threshold=2.0)
+    env = make_env(8, params)
+    env.reset()
+    actions = random_actions(8)
+    ended = np.zeros(8, dtype=bool)
+    for _ in range(100):
+        r = env.step(next(actions))
+        e = np.linalg.norm(r.observation[:, J["pose_err"]].astype(np.float64), axis=1)
+        running = ~ended
+        assert (r.terminated[running] == (e[running] > 2.0)).all()
+        assert (r.reward[running & r.terminated] < -40.0).all()  # the penalty, weight 50
+        ended |= r.terminated | r.truncated
+        if ended.all():
+            break
+    assert r.terminated.any()
+
+
+def test_solved_fraction_counts_the_full_horizon(make_env) -> None:
+    # Targets near rest, solved while the error stays small, terminated once it grows.
+    params = dataclasses.replace(
+        MYOSUITE, start="rest", target_distance=0.1, pose_threshold=0.5, far_threshold=1.0
+    )
+    env = make_env(4, params)
+    env.reset()
+    actions = random_actions(4)
+    solved = np.zeros(4)
+    effort = np.zeros(4)
+    ended = np.zeros(4, dtype=bool)
+    while not ended.all():
+        r = env.step(next(actions))
+        o = r.observation.astype(np.float64)
+        running = ~ended
+        e = np.linalg.norm(o[:, J["pose_err"]], axis=1)
+        solved[running] += e[running] < 0.5
+        effort[running] += np.linalg.norm(o[running][:, J["act"]], axis=1) / 39
+        done = (r.terminated | r.truncated) & running
+        for i in np.flatnonzero(done):
+            length = r.episode["episode_length"][i]
+            assert r.episode["solved_fraction"][i] == pytest.approx(solved[i] / 100)
+            assert r.episode["pose_error"][i] == pytest.approx(e[i], rel=1e-5)
+            assert r.episode["effort"][i] == pytest.approx(effort[i] / length, rel=1e-5)
+        ended |= done
+    assert (r.episode["episode_length"] < 100).any()  # some ended early
+    assert r.episode["solved_fraction"].max() > 0.0
+
+
+def test_done_envs_stay_frozen(make_env) -> None:
+    env = make_env(2, dataclasses.replace(MYOSUITE, pose_threshold=0.01, far_threshold=0.02))
+    env.reset()
+    first = env.step(np.zeros((2, 39)))
+    assert first.terminated.all() and first.episode["episode_length"] == pytest.approx([1, 1])
+    again = env.step(np.ones((2, 39)))
+    assert np.array_equal(again.observation, first.observation)
+    assert not again.reward.any() and again.terminated.all()
+    env.reset(np.array([True, False]))
+    third = env.step(np.zeros((2, 39)))
+    assert np.array_equal(third.observation[1], first.observation[1])
+
+
+def test_seeding_is_deterministic(make_env) -> None:
+    params = dataclasses.replace(MYOSUITE, target_distance=0.5, init_distance=0.5)
+
+    def rollout(env) -> np.ndarray:  # noqa: ANN001
+        out = [env.reset()]
+        actions = random_actions(env.num_envs, seed=7)
+        for _ in range(25):
+            r = env.step(next(actions))
+            out.append(r.observation)
+            done = r.terminated | r.truncated
+            if done.any():
+                out.append(env.reset(done))
+        return np.stack(out)
+
+    a = rollout(make_env(4, params, seed=3))
+    b = rollout(make_env(4, params, seed=3, physics_threads=2))
+    c = rollout(make_env(4, params, seed=4))
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+    reseeded = make_env(4, params, seed=99)
+    reseeded.seed(3)
+    assert np.array_equal(rollout(reseeded), a)
+
+
+def test_set_params_applies_at_next_reset_only(make_env) -> None:
+    env = make_env(2)
+    env.reset()
+    target = env.target.copy()
+    env.set_params(dataclasses.replace(MYOSUITE, target_distance=0.0, pose_threshold=0.2))
+    env.step(np.zeros((2, 39)))
+    assert np.array_equal(env.target, target) and env.threshold == pytest.approx([0.7, 0.7])
+    obs = env.reset(np.array([True, False]))
+    assert np.abs(obs[0, J["pose_err"]]).max() < 1e-6  # the new knob: target on the start
+    assert env.threshold == pytest.approx([0.2, 0.7])
+    assert np.array_equal(env.target[1], target[1])
+    with pytest.raises(TypeError):
+        env.set_params(object())
+
+
+def test_instability_ends_only_that_episode(make_env) -> None:
+    env = make_env(2)
+    env.reset()
+    before = env.step(np.zeros((2, 39))).observation
+    env.sim.datas[0].qvel[0] = np.nan  # blow up env 0
+    r = env.step(np.zeros((2, 39)))
+    assert r.terminated.tolist() == [True, False]
+    assert r.episode["unstable"].tolist() == [1.0, 0.0]
+    assert np.isfinite(r.observation).all()
+    assert np.array_equal(r.observation[0], before[0])  # the last good observation
+    assert r.reward[0] == 0.0 and np.isfinite(r.episode["pose_error"]).all()
+    env.reset(np.array([True, False]))
+    r = env.step(np.zeros((2, 39)))
+    assert not r.terminated[0] and r.episode["unstable"][0] == 0.0
+
+
+def test_recording_hooks(make_env) -> None:
+    env = make_env(3, PAPER)
+    env.reset()
+    r = env.step(next(random_actions(3)))
+    rec = env.step_record()
+    assert rec["qpos"].shape == (3, 23) and rec["ctrl"].shape == (3, 39)
+    assert rec["qpos"] == pytest.approx(r.observation[:, J["hand_qpos"]], abs=1e-6)
+    assert rec["muscle_act"] == pytest.approx(r.observation[:, J["act"]], abs=1e-6)
+    assert rec["ctrl"][0] == pytest.approx(env.sim.datas[0].ctrl)
+    weights = np.array([1.0, 0.0, 1.0, 0.0, 1.0])  # the paper's pose, penalty, solved
+    names = ("pose", "bonus", "penalty", "act_reg", "solved")
+    terms = np.stack([rec[f"reward/{t}"] for t in names], 1)
+    assert terms @ weights == pytest.approx(r.reward, abs=1e-5)
+    ep = env.episode_record()
+    assert set(ep) == {"target_qpos", "start_qpos", "init_qpos"}
+    assert ep["target_qpos"].shape == (3, 23) and np.array_equal(ep["target_qpos"], env.target)
+
+
+def test_target_sites_show_the_target_pose_fingertips(make_env) -> None:
+    env = make_env(1)
+    env.reset()
+    model = env.sync_target_sites(0)
+    d = mujoco.MjData(model)
+    d.qpos[:] = env.target[0]
+    mujoco.mj_kinematics(model, d)
+    want = d.site_xpos[env.scene.tip_site]
+    mujoco.mj_kinematics(model, d)
+    assert d.site_xpos[env.scene.target_site] == pytest.approx(want, abs=1e-9)
+
+
+def test_far_threshold_default_is_two_pi() -> None:
+    assert MYOSUITE.far_threshold == pytest.approx(2 * math.pi)
+    with pytest.raises(ValueError):
+        dataclasses.replace(MYOSUITE, start="sideways")
+    with pytest.raises(ValueError):
+        dataclasses.replace(MYOSUITE, target_distance=1.5)

@@ -1,0 +1,275 @@
+"""HandReachEnv semantics: layout, target sampling, reward, far check, metrics, seeding."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from curriculum_rl.envs.batched import BatchedEnv, RecordableEnv, episode_keys
+from curriculum_rl.envs.mujoco_batch import muscle_ctrl
+from curriculum_rl_tasks import myohand
+from curriculum_rl_tasks.hand_reach.env import BOX_HIGH, BOX_LOW, OBS_LAYOUT
+from curriculum_rl_tasks.hand_reach.params import MYOSUITE
+
+from .conftest import J, random_actions
+
+DT = 0.02
+# Never-failing targets, for checks that need whole episodes.
+NO_FAR = dataclasses.replace(MYOSUITE, far_threshold=1e9)
+
+
+def _tips(env, i: int) -> np.ndarray:  # noqa: ANN001
+    """Env ``i``'s fingertips from an independent kinematics pass over a copy of its data."""
+    m, d = env.sim.models[i], copy.copy(env.sim.datas[i])
+    mujoco.mj_kinematics(m, d)
+    return np.concatenate([d.site_xpos[m.site(t).id] for t in myohand.TIP_SITES])
+
+
+def test_protocol(make_env) -> None:
+    env = make_env(3)
+    assert isinstance(env, BatchedEnv) and isinstance(env, RecordableEnv)
+    assert (env.observation_size, env.action_size, env.max_episode_steps) == (115, 39, 100)
+    assert env.dt == pytest.approx(DT)
+    assert episode_keys(env) == (
+        "episode_return", "episode_length", "unstable", "solved_fraction", "reach_error", "effort"
+    )  # fmt: skip
+    obs = env.reset()
+    assert obs.shape == (3, 115) and obs.dtype == np.float32
+    result = env.step(np.zeros((3, 39)))
+    assert set(result.episode) == set(episode_keys(env))
+
+
+def _check_layout(env, obs: np.ndarray, i: int) -> None:  # noqa: ANN001
+    d = env.sim.datas[i]
+    o = obs[i].astype(np.float64)
+    tol = dict(abs=2e-6, rel=1e-6)
+    tips = _tips(env, i)
+    assert o[J["hand_qpos"]] == pytest.approx(d.qpos, **tol)
+    assert o[J["hand_qvel_dt"]] == pytest.approx(d.qvel * DT, **tol)
+    assert o[J["tip_pos"]] == pytest.approx(tips, **tol)
+    assert o[J["reach_err"]] == pytest.approx(env.target[i] - tips, **tol)
+    assert o[J["act"]] == pytest.approx(d.act, **tol)
+
+
+def test_observation_layout(make_env) -> None:
+    assert [(k, s.start, s.stop) for k, s in J.items()] == [
+        ("hand_qpos", 0, 23), ("hand_qvel_dt", 23, 46), ("tip_pos", 46, 61),
+        ("reach_err", 61, 76), ("act", 76, 115),
+    ]  # fmt: skip
+    env = make_env(2, NO_FAR)
+    obs = env.reset()
+    _check_layout(env, obs, 0)
+    assert not obs[:, J["hand_qpos"]].any()  # the open hand, qpos0
+    assert obs[0, J["tip_pos"]] == pytest.approx(env.scene.tip0.ravel(), abs=1e-6)
+    actions = random_actions(2)
+    for _ in range(5):
+        obs = env.step(next(actions)).observation
+    for i in range(2):
+        _check_layout(env, obs, i)
+    assert np.abs(obs[:, J["tip_pos"]] - env.scene.tip0.ravel()).max() > 1e-3  # fingers moved
+
+
+def test_proprio_variant(make_env) -> None:
+    env = make_env(2, NO_FAR, observation="proprio")
+    layout = OBS_LAYOUT["proprio"]
+    assert env.observation_size == 209 and layout["tip_pos"] == slice(140, 155)
+    env.reset()
+    actions = random_actions(2)
+    for _ in range(3):
+        obs = env.step(next(actions)).observation
+    d = copy.copy(env.sim.datas[0])
+    mujoco.mj_forward(env.sim.models[0], d)
+    o = obs[0].astype(np.float64)
+    assert o[layout["muscle_length"]] == pytest.approx(d.actuator_length, rel=1e-6, abs=1e-7)
+    assert o[layout["muscle_velocity"]] == pytest.approx(d.actuator_velocity, rel=1e-5, abs=1e-6)
+    assert o[layout["muscle_force"]] == pytest.approx(d.actuator_force, rel=1e-5, abs=1e-4)
+    assert o[layout["tip_pos"]] == pytest.approx(_tips(env, 0), abs=2e-6)
+
+
+def test_stepping_is_plain_mj_step(make_env) -> None:
+    env = make_env(1, NO_FAR, seed=2)
+    env.reset()
+    m = env.sim.models[0]
+    ref = mujoco.MjData(m)
+    actions = random_actions(1)
+    for _ in range(20):
+        a = next(actions)
+        r = env.step(a)
+        ref.ctrl[:] = muscle_ctrl(a[0])
+        mujoco.mj_step(m, ref, 10)
+    d = env.sim.datas[0]
+    assert np.array_equal(d.qpos, ref.qpos) and np.array_equal(d.act, ref.act)
+    mujoco.mj_kinematics(m, ref)
+    assert r.observation[0, J["tip_pos"]] == pytest.approx(
+        ref.site_xpos[env.scene.tip_site].ravel(), abs=1e-6
+    )
+
+
+def test_targets_come_from_the_boxes(make_env) -> None:
+    env = make_env(64)
+    env.reset()
+    t = env.target
+    assert ((t >= BOX_LOW - 1e-12) & (t <= BOX_HIGH + 1e-12)).all()
+    assert (np.ptp(t, axis=0) > 0.8 * (BOX_HIGH - BOX_LOW)).all()
+    # The open hand starts 0.14-0.29 m (MyoSuite's figure) from uniform box targets.
+    e = np.linalg.norm(t - env.scene.tip0.ravel(), axis=1)
+    assert 0.14 <= e.min() and e.max() <= 0.29
+
+
+@pytest.mark.parametrize("region", [0.0, 0.3])
+def test_target_region_pulls_the_boxes_to_the_start_tips(make_env, region: float) -> None:
+    env = make_env(32, dataclasses.replace(MYOSUITE, target_region=region))
+    obs = env.reset()
+    tip0 = env.scene.tip0.ravel()
+    if region == 0.0:
+        assert np.abs(obs[:, J["reach_err"]]).max() < 1e-6
+        return
+    full = tip0 + (env.target - tip0) / region
+    assert ((full >= BOX_LOW - 1e-9) & (full <= BOX_HIGH + 1e-9)).all()
+    e = np.linalg.norm(obs[:, J["reach_err"]].astype(np.float64), axis=1)
+    assert e.max() <= region * 0.29 + 1e-6
+
+
+def test_reward_terms(make_env) -> None:
+    params = dataclasses.replace(NO_FAR, target_region=0.2, weight_act_reg=0.5, weight_solved=2.0)
+    env = make_env(4, params)
+    env.reset()
+    actions = random_actions(4)
+    seen = set()
+    for _ in range(15):
+        r = env.step(0.3 * next(actions) - 0.5)
+        o = r.observation.astype(np.float64)
+        e = np.linalg.norm(o[:, J["reach_err"]], axis=1)
+        act = np.linalg.norm(o[:, J["act"]], axis=1) / 39
+        bonus = (e < 0.125) + (e < 0.0625).astype(float)
+        want = -e + 4.0 * bonus - 0.5 * act + 2.0 * (e < 0.0625)
+        assert r.reward == pytest.approx(want, abs=1e-4)
+        seen |= set(bonus.tolist())
+    assert 2.0 in seen
+
+
+def test_far_check_starts_at_step_two(make_env) -> None:
+    # Every target is ~0.2 m away: beyond a far threshold of 0.1 from the first step on.
+    env = make_env(3, dataclasses.replace(MYOSUITE, far_threshold=0.1))
+    env.reset()
+    r1 = env.step(np.zeros((3, 39)))
+    assert not r1.terminated.any() and r1.episode["episode_length"] == pytest.approx([1, 1, 1])
+    e1 = np.linalg.norm(r1.observation[:, J["reach_err"]].astype(np.float64), axis=1)
+    assert (e1 > 0.1).all() and r1.reward == pytest.approx(-e1, abs=1e-5)  # no penalty yet
+    r2 = env.step(np.zeros((3, 39)))
+    e2 = np.linalg.norm(r2.observation[:, J["reach_err"]].astype(np.float64), axis=1)
+    assert r2.terminated.all() and r2.reward == pytest.approx(-e2 - 50.0, abs=1e-5)
+    assert r2.episode["episode_length"] == pytest.approx([2, 2, 2])
+    late = make_env(1, dataclasses.replace(MYOSUITE, far_threshold=0.1, far_check_step=4))
+    late.reset()
+    ended = [bool(late.step(np.zeros((1, 39))).terminated[0]) for _ in range(4)]
+    assert ended == [False, False, False, True]
+
+
+def test_myosuite_far_threshold_spares_random_actions(make_env) -> None:
+    env = make_env(4)
+    env.reset()
+    actions = random_actions(4)
+    for _ in range(100):
+        r = env.step(next(actions))
+    assert r.truncated.all() and r.episode["episode_length"] == pytest.approx([100] * 4)
+
+
+def test_solved_fraction_counts_the_full_horizon(make_env) -> None:
+    params = dataclasses.replace(MYOSUITE, target_region=0.1, reach_threshold=0.05,
+                                 far_threshold=0.12)  # fmt: skip
+    env = make_env(4, params)
+    env.reset()
+    actions = random_actions(4)
+    solved, effort = np.zeros(4), np.zeros(4)
+    ended = np.zeros(4, dtype=bool)
+    while not ended.all():
+        r = env.step(next(actions))
+        o = r.observation.astype(np.float64)
+        running = ~ended
+        e = np.linalg.norm(o[:, J["reach_err"]], axis=1)
+        solved[running] += e[running] < 0.05
+        effort[running] += np.linalg.norm(o[running][:, J["act"]], axis=1) / 39
+        done = (r.terminated | r.truncated) & running
+        for i in np.flatnonzero(done):
+            length = r.episode["episode_length"][i]
+            assert r.episode["solved_fraction"][i] == pytest.approx(solved[i] / 100)
+            assert r.episode["reach_error"][i] == pytest.approx(e[i], rel=1e-5)
+            assert r.episode["effort"][i] == pytest.approx(effort[i] / length, rel=1e-5)
+        ended |= done
+    assert (r.episode["episode_length"] < 100).any() and r.episode["solved_fraction"].max() > 0
+
+
+def test_seeding_is_deterministic(make_env) -> None:
+    params = dataclasses.replace(MYOSUITE, target_region=0.5)
+
+    def rollout(env) -> np.ndarray:  # noqa: ANN001
+        out = [env.reset()]
+        actions = random_actions(env.num_envs, seed=7)
+        for _ in range(25):
+            r = env.step(next(actions))
+            out.append(r.observation)
+            done = r.terminated | r.truncated
+            if done.any():
+                out.append(env.reset(done))
+        return np.stack(out)
+
+    a = rollout(make_env(4, params, seed=3))
+    b = rollout(make_env(4, params, seed=3, physics_threads=2))
+    c = rollout(make_env(4, params, seed=4))
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+    reseeded = make_env(4, params, seed=99)
+    reseeded.seed(3)
+    assert np.array_equal(rollout(reseeded), a)
+
+
+def test_set_params_applies_at_next_reset_only(make_env) -> None:
+    env = make_env(2)
+    env.reset()
+    target = env.target.copy()
+    env.set_params(dataclasses.replace(MYOSUITE, target_region=0.0))
+    env.step(np.zeros((2, 39)))
+    assert np.array_equal(env.target, target)
+    obs = env.reset(np.array([True, False]))
+    assert np.abs(obs[0, J["reach_err"]]).max() < 1e-6
+    assert np.array_equal(env.target[1], target[1])
+
+
+def test_instability_ends_only_that_episode(make_env) -> None:
+    env = make_env(2)
+    env.reset()
+    before = env.step(np.zeros((2, 39))).observation
+    env.sim.datas[0].qvel[0] = np.nan
+    r = env.step(np.zeros((2, 39)))
+    assert r.terminated.tolist() == [True, False]
+    assert r.episode["unstable"].tolist() == [1.0, 0.0]
+    assert np.isfinite(r.observation).all() and np.array_equal(r.observation[0], before[0])
+    assert r.reward[0] == 0.0
+
+
+def test_recording_hooks(make_env) -> None:
+    env = make_env(3)
+    env.reset()
+    r = env.step(next(random_actions(3)))
+    rec = env.step_record()
+    assert rec["tip_pos"] == pytest.approx(r.observation[:, J["tip_pos"]], abs=1e-6)
+    assert rec["qpos"].shape == (3, 23) and rec["ctrl"].shape == (3, 39)
+    names = ("reach", "bonus", "penalty", "act_reg", "solved")
+    terms = np.stack([rec[f"reward/{t}"] for t in names], 1)
+    assert terms @ np.array([1.0, 4.0, 50.0, 0.0, 0.0]) == pytest.approx(r.reward, abs=1e-5)
+    ep = env.episode_record()
+    assert ep["target_pos"].shape == (3, 15) and np.array_equal(ep["target_pos"], env.target)
+
+
+def test_target_sites_show_the_targets(make_env) -> None:
+    env = make_env(1)
+    env.reset()
+    model = env.sync_target_sites(0)
+    d = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, d)
+    assert d.site_xpos[env.scene.target_site].ravel() == pytest.approx(env.target[0], abs=1e-12)
