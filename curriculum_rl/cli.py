@@ -157,6 +157,13 @@ def main(argv: list[str] | None = None) -> None:
         except (TrainingDivergedError, EnvWorkerError) as exc:
             print(f"curriculum-rl: training stopped: {exc}", file=sys.stderr)
             raise SystemExit(1) from None
+        except KeyboardInterrupt:
+            print(
+                "curriculum-rl: interrupted; continue with resume=<run dir> "
+                "(the run directory's events.jsonl names the checkpoint)",
+                file=sys.stderr,
+            )
+            raise SystemExit(130) from None
 
     sys.argv = [sys.argv[0], *open_subtrees(argv)]
     _entry()

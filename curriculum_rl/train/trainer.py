@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import math
 import random
+import signal
+import sys
+import threading
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -289,8 +292,14 @@ class Trainer:
         progress = _progress(cfg, self.counters.frames)
         finished = False
         try:
-            while self.counters.frames < int(cfg.total_frames) and not finished:
-                finished = self._iteration(progress)
+            with _GracefulStop() as stop:
+                while self.counters.frames < int(cfg.total_frames) and not finished:
+                    finished = self._iteration(progress)
+                    if stop.requested:  # between iterations the state is consistent: save it
+                        path = self._write_checkpoint()
+                        self.run.event("interrupted", frames=self.counters.frames,
+                                       signal=stop.requested, checkpoint=str(path))
+                        raise _Stopped
             self._final_eval_if_needed()
             self._write_checkpoint()
             self.run.event(
@@ -299,6 +308,13 @@ class Trainer:
                 stage=self.curriculum.index,
                 curriculum_mastered=self.curriculum.mastered_last,
             )
+        except _Stopped:
+            raise KeyboardInterrupt from None
+        except KeyboardInterrupt:  # a second interrupt: stop at once, keep what was saved
+            last = list_checkpoints(self.run.checkpoints)
+            self.run.event("interrupted", frames=self.counters.frames,
+                           checkpoint=str(last[-1]) if last else None)
+            raise
         except (TrainingDivergedError, EnvWorkerError) as exc:
             self.run.event(
                 "fault", error=type(exc).__name__, message=str(exc), frames=self.counters.frames
@@ -473,6 +489,36 @@ class Trainer:
                 self._plot()
             except Exception as exc:  # a figure must never cost the run's results
                 self.run.event("plot_failed", message=str(exc))
+
+
+class _Stopped(Exception):
+    """Raised out of the loop after a requested stop has been checkpointed."""
+
+
+class _GracefulStop:
+    """SIGINT/SIGTERM (Ctrl-C, a SLURM preemption) finish the iteration, then stop with a
+    checkpoint; a second SIGINT stops at once. Only installed in the main thread."""
+
+    def __init__(self) -> None:
+        self.requested: str | None = None
+        self._previous: dict[int, Any] = {}
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.requested and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        self.requested = signal.Signals(signum).name
+        print(f"\n{self.requested}: stopping after this iteration with a checkpoint "
+              "(press Ctrl-C again to stop now)", file=sys.stderr)
+
+    def __enter__(self) -> _GracefulStop:
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
 
 
 def _progress(cfg: Any, initial: int) -> Any:

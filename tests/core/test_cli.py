@@ -194,3 +194,25 @@ def test_the_slurm_launcher_preset_composes():
         "hydra/launcher=slurm", "task=pointmass", "hydra.launcher.partition=cpu", "--cfg", "hydra"
     )
     assert "submitit_folder" in out.stdout and "partition: cpu" in out.stdout
+
+
+def test_an_interrupted_run_keeps_a_consistent_checkpoint_and_resumes(tmp_path):
+    require_pointmass()
+    run = tmp_path / "run"
+    proc = subprocess.Popen([*CLI, "task=pointmass", *TINY, "total_frames=10000000",
+                             "checkpoint.every_frames=100000000", f"run_dir={run}"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and not (run / "metrics.csv").exists():
+        time.sleep(0.1)
+    time.sleep(3)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+    from curriculum_rl.train.run_dir import load_events
+
+    (event,) = [e for e in load_events(run / "events.jsonl") if e["event"] == "interrupted"]
+    assert event["signal"] == "SIGINT" and event["checkpoint"].endswith(f"{event['frames']:012d}.pt")
+    out = run_cli("task=pointmass", *TINY, f"total_frames={event['frames'] + 800}",
+                  f"run_dir={run}", f"resume={run}")
+    assert f"{event['frames'] + 800} frames" in out.stdout
