@@ -299,6 +299,7 @@ class Trainer:
                         path = self._write_checkpoint()
                         self.run.event("interrupted", frames=self.counters.frames,
                                        signal=stop.requested, checkpoint=str(path))
+                        stop.chain()
                         raise _Stopped
             self._final_eval_if_needed()
             self._write_checkpoint()
@@ -509,6 +510,14 @@ class _GracefulStop:
         self.requested = signal.Signals(signum).name
         print(f"\n{self.requested}: stopping after this iteration with a checkpoint "
               "(press Ctrl-C again to stop now)", file=sys.stderr)
+
+    def chain(self) -> None:
+        """Call the handler that was installed before ours for the requested signal (e.g. a
+        cluster launcher's requeue handler), once the checkpoint is written."""
+        sig = signal.Signals[self.requested] if self.requested else None
+        previous = self._previous.get(sig) if sig is not None else None
+        if callable(previous) and previous is not signal.default_int_handler:
+            previous(int(sig), None)
 
     def __enter__(self) -> _GracefulStop:
         if threading.current_thread() is threading.main_thread():
