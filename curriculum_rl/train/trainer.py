@@ -320,7 +320,7 @@ class Trainer:
             self.run.event(
                 "fault", error=type(exc).__name__, message=str(exc), frames=self.counters.frames
             )
-            last = sorted(self.run.checkpoints.glob("ckpt_*.pt"))
+            last = list_checkpoints(self.run.checkpoints)
             hint = f"; the last good checkpoint is {last[-1]}" if last else ""
             raise type(exc)(f"{exc} (at {self.counters.frames} frames){hint}") from exc
         finally:
@@ -396,18 +396,15 @@ class Trainer:
         # Only episodes run under the current stage's params count for its statistics.
         current = batch.get(("next", "params_version")) == self.curriculum.index
         sel = done & current
-        n = int(sel.sum())
-        out = {"train/episodes": float(n)}
-        if n == 0:
-            return out
         episode = batch.get(("next", "episode"))
-        for key in (EPISODE_RETURN, EPISODE_LENGTH, *self.plugin_metric_names()):
-            out[f"train/{key}"] = float(episode.get(key)[sel].mean())
-        out["train/unstable_episodes"] = float(episode.get(UNSTABLE)[done].sum())
+        out = {
+            "train/episodes": float(sel.sum()),
+            "train/unstable_episodes": float(episode.get(UNSTABLE)[done].sum()),
+        }
+        if sel.any():
+            for key in (EPISODE_RETURN, EPISODE_LENGTH, *(m.name for m in self.plugin.metrics)):
+                out[f"train/{key}"] = float(episode.get(key)[sel].mean())
         return out
-
-    def plugin_metric_names(self) -> tuple[str, ...]:
-        return tuple(m.name for m in self.plugin.metrics)
 
     def _evaluate_and_observe(self, metrics: dict[str, float]) -> bool:
         cfg, c = self.cfg, self.counters
