@@ -85,6 +85,28 @@ def _hand_reach(num_envs: int, threads: int) -> Any:
     return HandReachEnv(num_envs, MYOSUITE, HandReachEnvConfig(physics_threads=threads), seed=0)
 
 
+def _reorient(params: str = "PAPER") -> Callable[[int, int], Any]:
+    def make(num_envs: int, threads: int) -> Any:
+        from curriculum_rl_tasks.reorient import params as rp
+        from curriculum_rl_tasks.reorient.env import ReorientEnv
+
+        config = rp.ReorientEnvConfig(physics_threads=threads)
+        return ReorientEnv(num_envs, getattr(rp, params), config, seed=0)
+
+    return make
+
+
+def _pen(params: str = "PAPER", episode_steps: int = 100) -> Callable[[int, int], Any]:
+    def make(num_envs: int, threads: int) -> Any:
+        from curriculum_rl_tasks.pen import params as pp
+        from curriculum_rl_tasks.pen.env import PenEnv
+
+        config = pp.PenEnvConfig(physics_threads=threads, episode_steps=episode_steps)
+        return PenEnv(num_envs, getattr(pp, params), config, seed=0)
+
+    return make
+
+
 TASKS: dict[str, BenchTask] = {
     "baoding_p1": BenchTask(
         make_env=_baoding(),
@@ -101,6 +123,18 @@ TASKS: dict[str, BenchTask] = {
         make_env=_hand_reach,
         reference_episode_length=100.0,
         reference_label="MyoSuite myoHandReachRandom-v0",
+    ),
+    "reorient": BenchTask(
+        make_env=_reorient(),
+        reference_episode_length=31.0,
+        reference_label="MyoSuite myoChallengeDieReorientP1-v0",
+        make_reference_env=_reorient("MYOSUITE_P1"),
+    ),
+    "pen": BenchTask(
+        make_env=_pen(),
+        reference_episode_length=20.9,
+        reference_label="MyoSuite myoHandPenTwirlRandom-v0 (50-step horizon)",
+        make_reference_env=_pen("MYOSUITE", 50),
     ),
 }
 

@@ -199,9 +199,19 @@ def test_the_slurm_launcher_preset_composes():
 def test_an_interrupted_run_keeps_a_consistent_checkpoint_and_resumes(tmp_path):
     require_pointmass()
     run = tmp_path / "run"
-    proc = subprocess.Popen([*CLI, "task=pointmass", *TINY, "total_frames=10000000",
-                             "checkpoint.every_frames=100000000", f"run_dir={run}"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            *CLI,
+            "task=pointmass",
+            *TINY,
+            "total_frames=10000000",
+            "checkpoint.every_frames=100000000",
+            f"run_dir={run}",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.time() + 300
     while time.time() < deadline and not (run / "metrics.csv").exists():
         time.sleep(0.1)
@@ -212,7 +222,13 @@ def test_an_interrupted_run_keeps_a_consistent_checkpoint_and_resumes(tmp_path):
     from curriculum_rl.train.run_dir import load_events
 
     (event,) = [e for e in load_events(run / "events.jsonl") if e["event"] == "interrupted"]
-    assert event["signal"] == "SIGINT" and event["checkpoint"].endswith(f"{event['frames']:012d}.pt")
-    out = run_cli("task=pointmass", *TINY, f"total_frames={event['frames'] + 800}",
-                  f"run_dir={run}", f"resume={run}")
+    assert event["signal"] == "SIGINT"
+    assert event["checkpoint"].endswith(f"{event['frames']:012d}.pt")
+    out = run_cli(
+        "task=pointmass",
+        *TINY,
+        f"total_frames={event['frames'] + 800}",
+        f"run_dir={run}",
+        f"resume={run}",
+    )
     assert f"{event['frames'] + 800} frames" in out.stdout

@@ -1,0 +1,224 @@
+"""``PenEnv``: MyoSuite's pen twirl as a batched env (``BatchedEnv`` protocol).
+
+``N`` MyoHand simulators are stepped together (frame skip 5 at 0.002 s: 100 Hz control, 100-step
+episodes), and observation, reward and episode statistics are computed for all of them with
+array operations. Semantics (MyoSuite 3.0.0's ``basic/hand/pen.py`` and the reward of the Lattice
+repository's ``CustomPenEnv`` unless stated):
+
+* Goal. Per episode a goal orientation ``Rg = Rx(x) Ry(y)`` with ``x, y ~ U(goal_rot)`` (Euler z
+  = 0) is drawn; the goal is its axis ``Rg e_z`` (the direction the pen should point, bottom ->
+  top). The goal position is the pen's start position (MyoSuite's ``eps_ball``), fixed.
+* Start. Hand open, palm up (pro-supination -1.5), the pen lying across the palm at its default
+  pose with zero velocity. With probability ``rsi_probability`` the pen starts instead turned a
+  fraction ``d ~ U(rsi_distance)`` of the way from the goal orientation back to the default one
+  (slerp; ``d = 0``: on the goal, a hold), at the start position, raised if needed so that it
+  intersects the hand no more than the default start does (the reference RSI interpolates the
+  Euler angles, without the lift).
+* Observation (``joints``, 83) of step ``k``: the post-physics state -- the 23 hand joint angles,
+  pen position, pen joint velocities x dt (3 slides along the pen body's start axes, then 3
+  hinge rates), pen axis, goal axis, ``pos_err = pen - start position``, ``rot_err = pen axis -
+  goal axis``, muscle activations. The pen's pose is a closed-form function of its joints, so no
+  ``mj_kinematics`` is needed after the physics. See :data:`OBS_LAYOUT`.
+* Reward ``sum_k w_k r_k`` over :data:`REWARD_TERMS`: ``pos_align = -|pos_err|``, ``rot_align =
+  cos`` (of pen and goal axes), ``pos_align_diff`` = previous ``|pos_err|`` - this step's,
+  ``rot_align_diff`` = ``cos`` - previous ``cos`` (the reset observation's for the first step),
+  ``alive = not dropped``, ``act_reg = -|act| / 39``, ``drop = -dropped``, ``bonus = 1(cos > 0.9)
+  + 5(cos > 0.95)`` while not dropped, ``solved = cos > solved_cosine and not dropped``.
+* Termination when dropped, ``|pos_err| > drop_threshold`` (or on a physics instability);
+  truncation at ``episode_steps``.
+* Episode statistics: ``solved_fraction`` = solved steps / ``episode_steps`` (steps after an early
+  drop count as unsolved), ``success`` = 1 if solved on more than 5 steps (MyoSuite's
+  ``evaluate_success``), ``effort`` = mean of ``|act| / 39`` over the episode's steps,
+  ``final_pos_dist`` and ``final_rot_cos`` (at the episode's last step), ``episode_return``,
+  ``episode_length``, ``unstable``.
+
+Call :meth:`PenEnv.reset` before the first step. Stepping an env whose episode has ended (without
+``reset``) leaves it untouched: same observation, zero reward, the same done flags and episode
+statistics again.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from curriculum_rl_tasks import myohand, objects
+from curriculum_rl_tasks.object_env import (
+    PROPRIO_HEAD,
+    Evaluation,
+    ObjectTaskEnv,
+    Rows,
+    obs_layout,
+)
+from curriculum_rl_tasks.pen import model as scene_lib
+from curriculum_rl_tasks.pen.params import PAPER, REWARD_TERMS, PenEnvConfig, PenParams
+
+NU = myohand.NUM_MUSCLES
+NJ = myohand.NUM_JOINTS
+
+_TAIL = (
+    ("obj_pos", 3), ("obj_vel_dt", 6), ("obj_rot", 3), ("obj_des_rot", 3), ("obj_err_pos", 3),
+    ("obj_err_rot", 3), ("act", NU),
+)  # fmt: skip
+
+# Observation layouts: name -> slice. "joints" is MyoSuite's 83-dim layout; "proprio" replaces
+# the 23 hand joint angles by the 39 muscle lengths (m), velocities (m/s) and forces (N, negative
+# = pulling) at the post-step state, and keeps the rest.
+OBS_LAYOUT: dict[str, dict[str, slice]] = {
+    "joints": obs_layout((("hand_qpos", NJ),), _TAIL),
+    "proprio": obs_layout(PROPRIO_HEAD, _TAIL),
+}
+OBS_SIZE = {name: layout["act"].stop for name, layout in OBS_LAYOUT.items()}
+
+# Layout of the per-reset vector of uniforms.
+_U_GOAL_ROT, _U_RSI, _U_RSI_DIST = 0, 2, 3
+_U_COUNT = 4
+_T = {name: k for k, name in enumerate(REWARD_TERMS)}
+
+
+class PenEnv(ObjectTaskEnv):
+    """``num_envs`` pen-twirl simulators stepped together (a ``BatchedEnv``).
+
+    Args:
+        num_envs: number of simulators.
+        params: task parameters of the first episodes (see :meth:`set_params`).
+        config: run-wide options (observation variant, action map, threads, hand build).
+        seed: seed of the per-env random generators (see :meth:`seed`).
+    """
+
+    reward_terms = REWARD_TERMS
+    metric_names = ("solved_fraction", "success", "effort", "final_pos_dist", "final_rot_cos")
+    params_type = PenParams
+    uniforms = _U_COUNT
+
+    def __init__(
+        self,
+        num_envs: int,
+        params: PenParams = PAPER,
+        config: PenEnvConfig | None = None,
+        seed: int = 0,
+    ) -> None:
+        config = config or PenEnvConfig()
+        self.scene = scene_lib.compile_pen(config.hand, config.object_hinge_armature)
+        n = int(num_envs)
+        self._frame = self.scene.frame
+        a, v = self.scene.qpos_adr, self.scene.qvel_adr
+        self._obj_q = slice(a, a + 6)
+        self._obj_v = slice(v, v + 6)
+        # Per-episode draws.
+        self.goal_euler = np.zeros((n, 3))
+        self.goal_axis = np.tile([0.0, 0.0, 1.0], (n, 1))
+        self.rsi = np.zeros(n, dtype=bool)
+        self.rsi_distance = np.ones(n)
+        self.start_lift = np.zeros(n)
+        self.solved_cosine = np.zeros(n)
+        self.drop_threshold = np.zeros(n)
+        # The last observation's alignment (the diff terms' previous values, final_*).
+        self.pos_dist = np.zeros(n)
+        self.rot_cos = np.zeros(n)
+        super().__init__(n, params, config, seed, self.scene.model, OBS_LAYOUT)
+
+    # --------------------------------------------------------------- RecordableEnv (optional)
+
+    def step_record(self) -> dict[str, np.ndarray]:
+        """The last step's hand state, excitations/activations, pen pose and reward terms."""
+        out = self._step_record_common()
+        q = self.qpos[:, self._obj_q]
+        out["object_pos"] = self._frame.pose(q)[0]
+        out["object_axis"] = self._frame.axis(q)
+        return out
+
+    def episode_record(self) -> dict[str, np.ndarray]:
+        """The running episodes' draws: goal angles and axis, RSI start."""
+        out: dict[str, np.ndarray] = {}
+        for k in range(2):
+            out[f"goal_rot_{k}"] = self.goal_euler[:, k].copy()
+        for k in range(3):
+            out[f"goal_axis_{k}"] = self.goal_axis[:, k].copy()
+        out["rsi"] = self.rsi.astype(np.float64)
+        out["rsi_distance"] = self.rsi_distance.copy()
+        out["start_lift"] = self.start_lift.copy()
+        return out
+
+    # -------------------------------------------------------------------------- task hooks
+
+    def _start_episode(self, i: int, p: PenParams, u: np.ndarray) -> None:
+        euler = np.zeros(3)
+        euler[:2] = objects.scale(u[_U_GOAL_ROT : _U_GOAL_ROT + 2], p.goal_rot)
+        goal_mat = objects.euler_to_mat(euler)
+        rsi = bool(u[_U_RSI] < p.rsi_probability)
+        distance = float(objects.scale(u[_U_RSI_DIST], p.rsi_distance)) if rsi else 1.0
+        self.goal_euler[i] = euler
+        self.goal_axis[i] = goal_mat[:, 2]
+        self.rsi[i], self.rsi_distance[i] = rsi, distance
+        self.solved_cosine[i] = p.solved_cosine
+        self.drop_threshold[i] = p.drop_threshold
+
+        m, d = self.sim.models[i], self.sim.datas[i]
+        self.sim.reset_data(i)
+        d.qpos[:NJ] = objects.start_qpos()
+        d.mocap_quat[self.scene.target_mocap] = objects.mat_to_quat(goal_mat)
+        self.start_lift[i] = 0.0
+        if rsi:
+            frame = self._frame
+            rot = objects.slerp(goal_mat, frame.rot, distance)
+            d.qpos[self._obj_q] = frame.joints_for(frame.pos, rot)
+            mujoco.mj_kinematics(m, d)
+            clearance = min(scene_lib.RSI_CLEARANCE, self.scene.start_gap)
+            self.start_lift[i] = objects.lift_clear_of_hand(
+                m,
+                d,
+                self.scene.qpos_adr,
+                frame,
+                self.scene.geoms,
+                self.scene.hand_geoms,
+                clearance,
+            )
+
+    def _evaluate(self, sel: Rows) -> Evaluation:
+        q = self.qpos[sel, self._obj_q]
+        pos = self._frame.position(q)
+        axis = self._frame.axis(q)
+        goal_axis = self.goal_axis[sel]
+        pos_err = pos - self._frame.pos
+        rot_err = axis - goal_axis
+        pos_dist = np.sqrt(np.einsum("ij,ij->i", pos_err, pos_err))
+        cos = np.einsum("ij,ij->i", axis, goal_axis)
+        dropped = pos_dist > self.drop_threshold[sel]
+        solved = (cos > self.solved_cosine[sel]) & ~dropped
+        act = self.act[sel]
+        act_norm = np.sqrt(np.einsum("ij,ij->i", act, act)) / NU
+        terms = np.empty((pos_dist.size, len(REWARD_TERMS)))
+        terms[:, _T["pos_align"]] = -pos_dist
+        terms[:, _T["rot_align"]] = cos
+        terms[:, _T["pos_align_diff"]] = self.pos_dist[sel] - pos_dist
+        terms[:, _T["rot_align_diff"]] = cos - self.rot_cos[sel]
+        terms[:, _T["alive"]] = ~dropped
+        terms[:, _T["act_reg"]] = -act_norm
+        terms[:, _T["drop"]] = -dropped.astype(float)
+        terms[:, _T["bonus"]] = ((cos > 0.9).astype(float) + 5.0 * (cos > 0.95)) * ~dropped
+        terms[:, _T["solved"]] = solved
+        context = (pos, axis, goal_axis, pos_err, rot_err, pos_dist, cos)
+        return terms, solved, dropped, act_norm, context
+
+    def _commit(self, rows: Rows, context: tuple[np.ndarray, ...]) -> None:
+        pos, axis, goal_axis, pos_err, rot_err, pos_dist, cos = context
+        lay, obs = self.layout, self.obs
+        self._write_hand(rows, "hand_qpos", None)
+        obs[rows, lay["obj_pos"]] = pos
+        obs[rows, lay["obj_vel_dt"]] = self.qvel[rows, self._obj_v] * self.dt
+        obs[rows, lay["obj_rot"]] = axis
+        obs[rows, lay["obj_des_rot"]] = goal_axis
+        obs[rows, lay["obj_err_pos"]] = pos_err
+        obs[rows, lay["obj_err_rot"]] = rot_err
+        obs[rows, lay["act"]] = self.act[rows]
+        self.pos_dist[rows] = pos_dist
+        self.rot_cos[rows] = cos
+
+    def _episode_metrics(self) -> dict[str, np.ndarray]:
+        return {"final_pos_dist": self.pos_dist.copy(), "final_rot_cos": self.rot_cos.copy()}
+
+
+def make_env(num_envs: int, params: PenParams, env_config: PenEnvConfig, seed: int) -> PenEnv:
+    """The plugin's env factory: ``num_envs`` pen simulators seeded with ``seed``."""
+    return PenEnv(num_envs, params, env_config, seed)

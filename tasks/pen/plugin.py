@@ -1,0 +1,50 @@
+"""The pen-twirl task plugin (entry point ``pen`` in ``curriculum_rl.tasks``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from curriculum_rl import MetricSpec, TaskPlugin
+from curriculum_rl_tasks.pen import curricula
+from curriculum_rl_tasks.pen.env import make_env
+from curriculum_rl_tasks.pen.params import MYOSUITE, PAPER, PenEnvConfig, PenParams
+from curriculum_rl_tasks.pen.render import render
+
+VARIANTS = {
+    "paper": PAPER,  # the paper's Pen task (the curricula's final stage)
+    "myosuite": MYOSUITE,  # MyoSuite myoHandPenTwirlRandom-v0's reward (same goals)
+}
+
+PLUGIN = TaskPlugin(
+    name="pen",
+    description="twirl a pen in the MyoHand to a goal orientation without dropping it (39 muscles)",
+    params_type=PenParams,
+    env_config_type=PenEnvConfig,
+    make_env=make_env,
+    metrics=(
+        MetricSpec(
+            "solved_fraction",
+            "fraction of the 100 steps with the pen's axis on the goal (cos > 0.95)",
+        ),
+        MetricSpec(
+            "success", "1 if the pen was on the goal for more than 5 steps (MyoSuite's rule)"
+        ),
+        MetricSpec("effort", "mean over steps of ||muscle activation|| / 39", False),
+        MetricSpec(
+            "final_pos_dist", "distance (m) of the pen from its start at the last step", False
+        ),
+        MetricSpec("final_rot_cos", "cosine of pen and goal axes at the episode's last step"),
+    ),
+    primary_metric="solved_fraction",
+    curricula={
+        "sds": curricula.sds,
+        "range_only": curricula.range_only,
+        "none": curricula.none,
+    },
+    default_curriculum="sds",
+    variants=VARIANTS,
+    render=render,
+    config_dir=Path(__file__).parent / "conf",
+    # The paper's pen.h5: 1,000 episodes of its task (Figures 5 and S5).
+    recording_presets={"pen": (("paper", 1000),)},
+)

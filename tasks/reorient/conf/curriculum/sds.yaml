@@ -1,0 +1,2 @@
+# Curriculum 'sds' of the task (its curricula.py; parameters: curriculum.params.*).
+name: sds

@@ -1,0 +1,11 @@
+# @package _global_
+# The SDS generator's parameters for the die (defaults of curricula.sds; override any of them,
+# e.g. curriculum.params.threshold=0.5).
+curriculum:
+  params:
+    rotation_ranges: [0.39269908169872414, 0.7853981633974483]
+    threshold: 0.6
+    window: 3
+    min_frames: 200000
+    max_frames: 3000000
+    rsi_probability: 1.0

@@ -1,0 +1,382 @@
+"""ReorientEnv semantics: layout, goals, RSI, reward, solved/drop, metrics, seeding, DR, faults."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from curriculum_rl.envs.batched import BatchedEnv, RecordableEnv, episode_keys
+from curriculum_rl_tasks import objects
+from curriculum_rl_tasks.reorient import model as rm
+from curriculum_rl_tasks.reorient.env import OBS_LAYOUT
+from curriculum_rl_tasks.reorient.params import (
+    MYOSUITE_P1,
+    MYOSUITE_P2,
+    PAPER,
+    REWARD_TERMS,
+)
+
+from .conftest import HOLD, NO_DROP, J, random_actions
+
+DT = 0.01
+
+
+def test_protocol(make_env) -> None:
+    env = make_env(3)
+    assert isinstance(env, BatchedEnv) and isinstance(env, RecordableEnv)
+    assert (env.observation_size, env.action_size, env.max_episode_steps) == (102, 39, 150)
+    assert env.dt == pytest.approx(DT) and env.frame_skip == 5
+    assert episode_keys(env) == (
+        "episode_return", "episode_length", "unstable", "solved_fraction", "success", "effort",
+        "final_pos_dist", "final_rot_dist",
+    )  # fmt: skip
+    obs = env.reset()
+    assert obs.shape == (3, 102) and obs.dtype == np.float32
+    result = env.step(np.zeros((3, 39)))
+    assert set(result.episode) == set(episode_keys(env))
+    assert result.reward.shape == (3,) and result.reward.dtype == np.float32
+
+
+def test_observation_layout_is_myosuites() -> None:
+    assert [(k, s.start, s.stop) for k, s in J.items()] == [
+        ("hand_qpos", 0, 22), ("hand_qvel_dt", 22, 45), ("obj_pos", 45, 48),
+        ("goal_pos", 48, 51), ("pos_err", 51, 54), ("obj_rot", 54, 57), ("goal_rot", 57, 60),
+        ("rot_err", 60, 63), ("act", 63, 102),
+    ]  # fmt: skip
+    proprio = OBS_LAYOUT["proprio"]
+    assert proprio["muscle_force"] == slice(78, 117) and proprio["act"] == slice(135, 174)
+
+
+def _check_layout(env, obs: np.ndarray, i: int) -> None:  # noqa: ANN001
+    """Every slice of env ``i``'s observation against an independent read of its MjData."""
+    m, d = env.sim.models[i], copy.copy(env.sim.datas[i])
+    mujoco.mj_kinematics(m, d)
+    o = obs[i].astype(np.float64)
+    die, goal = m.site("object_o").id, m.site("target_o").id
+    assert o[J["hand_qpos"]] == pytest.approx(d.qpos[:22], abs=1e-6)
+    assert o[J["hand_qvel_dt"]] == pytest.approx(d.qvel[:23] * DT, rel=1e-5, abs=1e-7)
+    assert o[J["obj_pos"]] == pytest.approx(d.site_xpos[die], abs=1e-6)
+    assert o[J["goal_pos"]] == pytest.approx(d.site_xpos[goal], abs=1e-6)
+    offset = np.array(rm.LEGACY_TARGET_POS) - rm.LEGACY_DIE_POS
+    assert o[J["pos_err"]] == pytest.approx(d.site_xpos[goal] - d.site_xpos[die] - offset, abs=1e-6)
+    obj_rot = objects.mat_to_euler(d.site_xmat[die].reshape(3, 3))
+    goal_rot = objects.mat_to_euler(d.site_xmat[goal].reshape(3, 3))
+    assert o[J["obj_rot"]] == pytest.approx(obj_rot, abs=1e-5)
+    assert o[J["goal_rot"]] == pytest.approx(goal_rot, abs=1e-5)
+    assert o[J["rot_err"]] == pytest.approx(goal_rot - obj_rot, abs=1e-5)
+    assert o[J["act"]] == pytest.approx(d.act, abs=1e-6)
+
+
+def test_observation_matches_the_simulator(make_env) -> None:
+    env = make_env(2, MYOSUITE_P1)
+    obs = env.reset()
+    for i in range(2):
+        _check_layout(env, obs, i)
+    actions = random_actions(2)
+    for _ in range(6):
+        obs = env.step(next(actions)).observation
+    for i in range(2):
+        _check_layout(env, obs, i)
+    assert obs[:, J["act"]].min() > 0.0 and np.abs(obs[:, J["obj_rot"]]).max() > 1e-3
+
+
+def test_reset_state(make_env) -> None:
+    env = make_env(3)
+    obs = env.reset()
+    assert obs[:, J["hand_qpos"]] == pytest.approx(np.tile(objects.start_qpos()[:22], (3, 1)))
+    assert obs[:, J["obj_pos"]] == pytest.approx(np.tile(rm.LEGACY_DIE_POS, (3, 1)), abs=1e-7)
+    assert obs[:, J["obj_rot"]] == pytest.approx(np.zeros((3, 3)))
+    for key in ("hand_qvel_dt", "act", "pos_err"):  # the reference task's goal is at the start
+        assert not obs[:, J[key]].any()
+    assert obs[:, J["rot_err"]] == pytest.approx(obs[:, J["goal_rot"]])
+
+
+def test_proprio_variant(make_env) -> None:
+    env = make_env(2, observation="proprio")
+    assert env.observation_size == 174
+    layout = OBS_LAYOUT["proprio"]
+    env.reset()
+    actions = random_actions(2)
+    for _ in range(3):
+        obs = env.step(next(actions)).observation
+    d = copy.copy(env.sim.datas[1])
+    mujoco.mj_forward(env.sim.models[1], d)
+    o = obs[1].astype(np.float64)
+    assert o[layout["muscle_length"]] == pytest.approx(d.actuator_length, rel=1e-6, abs=1e-7)
+    assert o[layout["muscle_velocity"]] == pytest.approx(d.actuator_velocity, rel=1e-5, abs=1e-6)
+    assert o[layout["muscle_force"]] == pytest.approx(d.actuator_force, rel=1e-5, abs=1e-4)
+    assert o[layout["obj_pos"]] == pytest.approx(
+        d.site_xpos[env.sim.models[1].site("object_o").id], abs=1e-6
+    )
+
+
+def test_action_mapping_is_baodings(make_env) -> None:
+    a = np.linspace(-1.0, 1.0, 39)[None].repeat(2, 0)
+    a[1, :3] = (-5.0, 5.0, 0.5)  # out of range: clipped
+    for mapping, want in (
+        ("sigmoid", 1.0 / (1.0 + np.exp(-5.0 * (np.clip(a, -1, 1) - 0.5)))),
+        ("linear", (np.clip(a, -1, 1) + 1.0) / 2.0),
+    ):
+        env = make_env(2, action_mapping=mapping)
+        env.reset()
+        env.step(a)
+        for i in range(2):
+            assert env.sim.datas[i].ctrl == pytest.approx(want[i], rel=1e-12)
+
+
+@pytest.mark.parametrize("preset", [PAPER, MYOSUITE_P1, MYOSUITE_P2])
+def test_goal_sampling_ranges(make_env, preset) -> None:  # noqa: ANN001
+    env = make_env(8, preset, seed=5)
+    offsets, angles = [], []
+    for _ in range(5):
+        obs = env.reset()
+        offsets.append(obs[:, J["goal_pos"]] - np.asarray(rm.LEGACY_TARGET_POS))
+        raw = env.episode_record()
+        angles.append(np.stack([raw[f"goal_rot_{k}"] for k in range(3)], 1))
+        # The goal orientation is exactly the drawn angles' rotation; the obs shows its angles.
+        drawn = np.array([objects.mat_to_euler(objects.euler_to_mat(e)) for e in env.goal_euler])
+        assert env.goal_euler == pytest.approx(drawn)
+        assert objects.euler_to_mat(env.goal_euler) == pytest.approx(env.goal_mat)
+        assert obs[:, J["goal_rot"]] == pytest.approx(env.goal_euler, abs=1e-6)
+    offset, angle = np.concatenate(offsets), np.concatenate(angles)
+    lo, hi = preset.goal_pos
+    assert (offset >= lo - 1e-6).all() and (offset <= hi + 1e-6).all()
+    if hi > lo:
+        assert offset.max() - offset.min() > 0.8 * (hi - lo)
+    else:
+        assert offset == pytest.approx(np.zeros_like(offset), abs=1e-6)
+    lo, hi = preset.goal_rot
+    if hi <= math.pi / 2:  # inside the principal range, mat2euler returns the draws themselves
+        assert (angle >= lo - 1e-9).all() and (angle <= hi + 1e-9).all()
+        assert angle.max() - angle.min() > 0.8 * (hi - lo)
+    else:  # wider draws come back as the principal angles of the same rotation
+        assert np.abs(angle[:, 1]).max() <= math.pi / 2 + 1e-9
+        assert np.abs(angle).max() > 2.5
+
+
+def test_rsi_interpolates_between_goal_and_start(make_env) -> None:
+    # Distance 1: exactly the default start.
+    env = make_env(3, dataclasses.replace(PAPER, rsi_probability=1.0, rsi_distance=(1.0, 1.0)))
+    env.reset()
+    assert env.qpos[:, 23:29] == pytest.approx(np.zeros((3, 6)), abs=1e-12)
+    assert env.rsi.all() and not env.start_lift.any()
+    # Distance 0 (the hold): on the goal orientation, raised at most until clear of the hand.
+    env = make_env(16, HOLD, seed=2)
+    obs = env.reset()
+    assert np.abs(obs[:, J["rot_err"]]).max() < 1e-6
+    lift = env.start_lift
+    assert env.qpos[:, 23:26] == pytest.approx(
+        np.column_stack([np.zeros((16, 2)), lift]), abs=1e-12
+    )
+    assert lift.max() > 0.0 and lift.max() < 0.05
+    scene = env.scene
+    for i in range(16):
+        m, d = env.sim.models[i], copy.copy(env.sim.datas[i])
+        mujoco.mj_kinematics(m, d)
+        gap = objects.min_distance(m, d, scene.geoms, scene.hand_geoms, reach=0.01)
+        assert gap >= min(rm.RSI_CLEARANCE, scene.start_gap) - 1e-9
+    # In between: the remaining rotation is the drawn fraction of the whole one.
+    env = make_env(16, dataclasses.replace(PAPER, rsi_probability=1.0), seed=3)
+    env.reset()
+    q = np.stack([env.sim.datas[i].qpos[23:29] for i in range(16)])
+    rot = env.scene.frame.pose(q)[1]
+    left = objects.rotation_angle(rot, env.goal_mat)
+    whole = objects.rotation_angle(np.tile(np.eye(3), (16, 1, 1)), env.goal_mat)
+    assert left == pytest.approx(env.rsi_distance * whole, abs=1e-9)
+    assert 0.0 < env.rsi_distance.min() and env.rsi_distance.max() < 1.0
+
+
+def test_reward_terms_and_weights(make_env) -> None:
+    env = make_env(4, dataclasses.replace(MYOSUITE_P1, weight_pos_dist_diff=3.0, weight_bonus=0.5))
+    prev = env.reset()
+    actions = random_actions(4)
+    for _ in range(8):
+        r = env.step(next(actions))
+        obs = r.observation
+        running = ~(r.terminated | r.truncated)
+        pos = np.linalg.norm(obs[:, J["pos_err"]], axis=1)
+        rot = np.linalg.norm(obs[:, J["rot_err"]], axis=1)
+        prev_pos = np.linalg.norm(prev[:, J["pos_err"]], axis=1)
+        prev_rot = np.linalg.norm(prev[:, J["rot_err"]], axis=1)
+        t = {name: env.terms[:, k] for k, name in enumerate(REWARD_TERMS)}
+        assert t["pos_dist"] == pytest.approx(-pos, abs=1e-6)
+        assert t["rot_dist"] == pytest.approx(-rot, abs=1e-5)
+        assert t["pos_dist_diff"] == pytest.approx(prev_pos - pos, abs=1e-6)
+        assert t["rot_dist_diff"] == pytest.approx(prev_rot - rot, abs=1e-5)
+        assert t["alive"] == pytest.approx((pos <= 0.2).astype(float))
+        solved = (pos < 0.025) & (rot < 0.262) & (pos <= 0.2)
+        assert t["solved"] == pytest.approx(solved.astype(float))
+        assert t["bonus"] == pytest.approx((pos < 0.05) + (pos < 0.025).astype(float))
+        act = obs[:, J["act"]]
+        assert t["act_reg"] == pytest.approx(-np.linalg.norm(act, axis=1) / 39, abs=1e-6)
+        weights = np.array(env.params[0].weights)
+        assert weights[:4].tolist() == [100.0, 1.0, 3.0, 0.0] and weights[6] == 0.5
+        assert r.reward == pytest.approx(env.terms @ weights, rel=1e-5, abs=1e-5)
+        if not running.all():
+            break
+        prev = obs
+
+
+def test_drop_terminates(make_env) -> None:
+    env = make_env(2)
+    env.reset()
+    env.sim.datas[0].qpos[25] = -0.21  # die 21 cm below its goal
+    r = env.step(np.zeros((2, 39)))
+    assert r.terminated.tolist() == [True, False] and not r.truncated.any()
+    assert r.episode["final_pos_dist"][0] > 0.2
+    t = dict(zip(REWARD_TERMS, env.terms[0], strict=True))
+    assert t["alive"] == 0.0 and t["penalty"] == -1.0 and t["solved"] == 0.0
+
+
+def test_hold_is_solved_and_success_needs_six_steps(make_env) -> None:
+    env = make_env(4, dataclasses.replace(HOLD, drop_threshold=1e9))
+    env.reset()
+    steps = 0
+    while True:
+        r = env.step(np.full((4, 39), -1.0))  # muscles at rest
+        steps += 1
+        if steps == 1:  # on the goal: solved at once, where the die was not lifted
+            solved = env.terms[:, REWARD_TERMS.index("solved")]
+            assert solved[env.start_lift < 0.005].all()
+        if steps == 5:
+            assert not r.episode["success"].any()  # > 5 solved steps needed
+        if r.truncated.all():
+            break
+    assert steps == 150
+    sf = r.episode["solved_fraction"]
+    assert sf == pytest.approx(env.solved_steps / 150)
+    assert r.episode["success"] == pytest.approx((env.solved_steps > 5).astype(float))
+    assert sf.max() > 0.05
+
+
+def test_solved_fraction_counts_dropped_steps_unsolved(make_env) -> None:
+    env = make_env(2, HOLD)
+    env.reset()
+    solved = np.zeros(2)
+    actions = random_actions(2, seed=3)
+    for _ in range(150):
+        running = ~env.done
+        r = env.step(next(actions))
+        solved += env.terms[:, REWARD_TERMS.index("solved")] * running
+        if (r.terminated | r.truncated).all():
+            break
+    assert r.terminated.all()  # random muscles drop the die early
+    assert (r.episode["episode_length"] < 150).all()
+    assert r.episode["solved_fraction"] == pytest.approx(solved / 150)  # Equation 1, T = 150
+    assert solved.max() > 0
+
+
+def test_done_envs_stay_frozen(make_env) -> None:
+    env = make_env(2, dataclasses.replace(PAPER, drop_threshold=1e-6))  # drops at once
+    env.reset()
+    first = env.step(np.zeros((2, 39)))
+    assert first.terminated.all() and first.episode["episode_length"] == pytest.approx([1, 1])
+    again = env.step(np.ones((2, 39)))
+    assert np.array_equal(again.observation, first.observation)
+    assert not again.reward.any() and again.terminated.all()
+    assert again.episode["episode_length"] == pytest.approx([1, 1])
+
+
+def test_seeding_is_deterministic(make_env) -> None:
+    params = dataclasses.replace(MYOSUITE_P2, rsi_probability=0.5)
+
+    def rollout(env) -> np.ndarray:  # noqa: ANN001
+        out = [env.reset()]
+        actions = random_actions(env.num_envs, seed=7)
+        for _ in range(25):
+            r = env.step(next(actions))
+            out.append(r.observation)
+            done = r.terminated | r.truncated
+            if done.any():
+                out.append(env.reset(done))
+        return np.stack(out)
+
+    a = rollout(make_env(3, params, seed=3))
+    b = rollout(make_env(3, params, seed=3, physics_threads=2))
+    c = rollout(make_env(3, params, seed=4))
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+    reseeded = make_env(3, params, seed=99)
+    reseeded.seed(3)
+    assert np.array_equal(rollout(reseeded), a)
+
+
+def test_set_params_applies_at_next_reset_only(make_env) -> None:
+    env = make_env(2, NO_DROP)
+    env.reset()
+    goals = env.goal_euler.copy()
+    wide = dataclasses.replace(
+        NO_DROP, goal_rot=(1.0, 1.0), rsi_probability=1.0, rsi_distance=(0.0, 0.0)
+    )
+    env.set_params(wide)
+    actions = random_actions(2)
+    for _ in range(3):
+        env.step(next(actions))
+    assert env.goal_euler == pytest.approx(goals) and env.params[1] is NO_DROP
+    obs = env.reset(np.array([False, True]))
+    assert env.params[0] is NO_DROP and env.params[1] is wide
+    assert env.goal_euler[1] == pytest.approx([1.0, 1.0, 1.0])
+    assert env.rsi.tolist() == [False, True]
+    assert np.abs(obs[1, J["rot_err"]]).max() < 1e-6  # started on the new goal
+    with pytest.raises(TypeError):
+        env.set_params({"goal_rot": (0, 0)})
+
+
+def test_die_randomisation_is_consistent(make_env) -> None:
+    env = make_env(2, MYOSUITE_P2, seed=1)
+    env.reset()
+    for i in range(2):
+        m = env.sim.models[i]
+        assert m is not env.sim.base_model  # a private copy
+        size, mass, *friction = env.die_physics[i]
+        assert abs(size) <= 0.007 and 0.05 <= mass <= 0.25
+        assert (np.abs(np.array(friction) - (1.0, 0.005, 1e-4)) <= (0.2, 0.001, 2e-5)).all()
+        want = copy.deepcopy(env.scene.model)
+        rm.set_die_physics(want, env.scene, size, mass, friction)
+        for field in ("geom_size", "geom_pos", "geom_rbound", "geom_aabb", "geom_friction",
+                      "body_mass", "body_inertia", "dof_M0", "bvh_aabb"):  # fmt: skip
+            assert np.array_equal(getattr(m, field), getattr(want, field)), field
+    rec = env.episode_record()
+    assert rec["mass"] == pytest.approx(env.die_physics[:, 1])
+    # Nominal-physics envs share the base model.
+    nominal = make_env(2, PAPER)
+    nominal.reset()
+    assert all(m is nominal.sim.base_model for m in nominal.sim.models)
+
+
+def test_instability_ends_only_that_episode(make_env) -> None:
+    env = make_env(2)
+    env.reset()
+    before = env.step(np.zeros((2, 39))).observation
+    env.sim.datas[0].qvel[0] = np.nan  # blow up env 0
+    r = env.step(np.zeros((2, 39)))
+    assert r.terminated.tolist() == [True, False]
+    assert r.episode["unstable"].tolist() == [1.0, 0.0]
+    assert np.isfinite(r.observation).all()
+    assert np.array_equal(r.observation[0], before[0])  # the last good observation
+    assert r.reward[0] == 0.0
+    env.reset(np.array([True, False]))
+    r = env.step(np.zeros((2, 39)))
+    assert not r.terminated[0] and r.episode["unstable"][0] == 0.0
+
+
+def test_recordable_env(make_env) -> None:
+    env = make_env(3, MYOSUITE_P2)
+    env.reset()
+    r = env.step(next(random_actions(3)))
+    rec = env.step_record()
+    assert rec["qpos"].shape == (3, 23) and rec["ctrl"].shape == (3, 39)
+    assert rec["qpos"][:, :22] == pytest.approx(r.observation[:, J["hand_qpos"]], abs=1e-6)
+    assert rec["muscle_act"] == pytest.approx(r.observation[:, J["act"]], abs=1e-6)
+    assert rec["object_pos"] == pytest.approx(r.observation[:, J["obj_pos"]], abs=1e-6)
+    assert rec["object_rot"] == pytest.approx(r.observation[:, J["obj_rot"]], abs=1e-5)
+    terms = np.stack([rec[f"reward/{t}"] for t in REWARD_TERMS], 1)
+    assert terms @ np.array(MYOSUITE_P2.weights) == pytest.approx(r.reward, abs=1e-4)
+    ep = env.episode_record()
+    assert all(v.shape == (3,) for v in ep.values())
+    assert {"goal_rot_0", "goal_pos_2", "rsi_distance", "size_change", "friction_2"} <= set(ep)
