@@ -1,11 +1,13 @@
 """A gymnasium view of a single-env :class:`BatchedEnv`, for ``gymnasium.make`` and other libraries.
 
 The task's ``info`` stays lean: per-episode statistics appear only on the step that ends the
-episode (under ``info["episode"]``), never per-step observation dicts.
+episode (under ``info["episode"]``, with gymnasium's ``RecordEpisodeStatistics`` keys ``r``,
+``l``, ``t`` besides the task's own, so Monitor-style tools read them), never per-step dicts.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -38,6 +40,7 @@ class GymTaskEnv(gym.Env):
         n_obs, n_act = self.batched.observation_size, self.batched.action_size
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
+        self._episode_start = time.perf_counter()
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -47,6 +50,7 @@ class GymTaskEnv(gym.Env):
             self.batched.seed(seed)
         if options and "params" in options:
             self.batched.set_params(options["params"])
+        self._episode_start = time.perf_counter()
         return self.batched.reset()[0], {}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -54,7 +58,13 @@ class GymTaskEnv(gym.Env):
         terminated, truncated = bool(result.terminated[0]), bool(result.truncated[0])
         info: dict[str, Any] = {}
         if terminated or truncated:
-            info["episode"] = {k: float(v[0]) for k, v in result.episode.items()}
+            stats = {k: float(v[0]) for k, v in result.episode.items()}
+            stats.update(
+                r=stats["episode_return"],
+                l=int(stats["episode_length"]),
+                t=round(time.perf_counter() - self._episode_start, 6),
+            )
+            info["episode"] = stats
         return result.observation[0], float(result.reward[0]), terminated, truncated, info
 
     def render(self) -> np.ndarray | None:
