@@ -35,9 +35,10 @@ def _worker_env(
     recurrent_state: dict[str, tuple[int, ...]],
     params_version: int,
     fault_dir: Path | None = None,
+    in_worker: bool = True,
 ) -> TorchRLBatchedEnv:
-    # Runs inside each worker process: one torch thread per worker (2-core machines thrash).
-    torch.set_num_threads(1)
+    if in_worker:  # one torch thread per worker process (2-core machines thrash otherwise)
+        torch.set_num_threads(1)
     return TorchRLBatchedEnv(
         functools.partial(make_batched, num_envs, seed),
         recurrent_state,
@@ -83,7 +84,13 @@ class ExperienceCollector:
         frames = num_envs * rollout_length
         if workers == 1:
             env = _worker_env(
-                make_batched, num_envs, seed, recurrent_state, params_version, fault_dir
+                make_batched,
+                num_envs,
+                seed,
+                recurrent_state,
+                params_version,
+                fault_dir,
+                in_worker=False,  # the learner's own thread count stays
             )
             self._collector = Collector(
                 env,

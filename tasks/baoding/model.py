@@ -258,12 +258,21 @@ def place_above_hand(
     dist = mujoco.mj_ray(model, data, start, np.array([0.0, 0.0, -1.0]), groups, 1, -1, hit)
     surface = top - dist if hit[0] >= 0 else top - 0.1
 
+    # Only colliders whose bounding sphere can come within the distance cap (2 x clearance) of
+    # the ball on its vertical line matter; the others would report the cap. Same result, a
+    # fraction of the distance queries.
+    hand = np.asarray(scene.hand_geoms)
+    reach = np.linalg.norm(data.geom_xpos[hand, :2] - np.asarray(xy[:2]), axis=1)
+    rbound = model.geom_rbound[hand]
+    near = hand[(rbound == 0) | (reach - rbound - radius < 2.0 * clearance)]  # 0: unbounded
+    cap = 2.0 * clearance
+
     def gap_at(z: float) -> float:
         data.qpos[adr : adr + 3] = (xy[0], xy[1], z)
         mujoco.mj_kinematics(model, data)
         return min(
-            mujoco.mj_geomDistance(model, data, geom, int(h), 2.0 * clearance, None)
-            for h in scene.hand_geoms
+            (mujoco.mj_geomDistance(model, data, geom, int(h), cap, None) for h in near),
+            default=cap,
         )
 
     # The gap grows with height; bisect for the height where it equals the clearance.
