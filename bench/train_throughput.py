@@ -14,8 +14,12 @@ one invocation, and the ratios are computed from that same run:
 * **update limit**: raw PyTorch forward + backward + fused Adam of the same LSTM actor and
   critic on the same minibatch shapes (no episode resets, no TensorDicts), as frames/s at the
   setting's epochs;
-* **physics limit**: raw ``mj_step`` of the same 16 envs and physics threads, as control
+* **physics limit**: raw ``mj_step`` of the same 16 envs (first-stage params) on both cores,
+  the better of one process with a 2-thread pool and two processes with 8 envs each, as control
   steps/s (mj_step/s ÷ frame skip), with resets at the random policy's episode length.
+
+Ours runs in two layouts: one process stepping 16 envs with a 2-thread physics pool, and two
+env worker processes (``MultiSyncCollector``) with 8 single-threaded envs each.
 
 Settings: **(a)** the paper's Table 2 (16 envs × 128 steps, minibatch 32 = sequences of 32,
 10 epochs, LSTM 256 actor and critic); **(b)** our throughput preset ``algo=throughput``
@@ -70,7 +74,7 @@ def _emit(result: dict) -> None:
 
 
 # --------------------------------------------------------------------------- measurements
-def measure_ours(setting: str, batches: int, physics_threads: int) -> None:
+def measure_ours(setting: str, batches: int, workers: int, physics_threads: int) -> None:
     import torch
 
     torch.set_num_threads(1)
@@ -246,15 +250,18 @@ def measure_update_limit(setting: str, repeats: int) -> None:
     _emit({"ms_per_minibatch": per_mb * 1e3, "update_fps": s["minibatch"] / (EPOCHS * per_mb)})
 
 
-def measure_physics(physics_threads: int, steps: int) -> None:
+def measure_physics(num_envs: int, physics_threads: int, steps: int) -> None:
     import numpy as np
 
     sys.path.insert(0, str(HERE))
-    from env_throughput import TASKS, EnvRunner, RawRunner
+    from env_throughput import EnvRunner, RawRunner
 
     from curriculum_rl.envs.mujoco_batch import ThreadPool
+    from curriculum_rl_tasks.baoding.curricula import sds
+    from curriculum_rl_tasks.baoding.env import make_env
+    from curriculum_rl_tasks.baoding.params import BaodingEnvConfig
 
-    env = TASKS["baoding_p1"].make_env(NUM_ENVS, physics_threads)
+    env = make_env(num_envs, sds()[0].params, BaodingEnvConfig(physics_threads=physics_threads), 0)
     rng = np.random.default_rng(0)
     runner = EnvRunner(env, rng)
     runner.run(100)
@@ -264,25 +271,54 @@ def measure_physics(physics_threads: int, steps: int) -> None:
     seconds = raw.run(steps)
     env.close()
     pool.close()
-    _emit({"physics_fps": NUM_ENVS * steps / seconds})
+    _emit({"physics_fps": num_envs * steps / seconds})
 
 
 # ------------------------------------------------------------------------------- driver
 def _child(args: list[str]) -> dict:
+    return _wait(_spawn(args))
+
+
+def _spawn(args: list[str]) -> subprocess.Popen:
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    out = subprocess.run(
-        [sys.executable, __file__, "--child", *args], capture_output=True, text=True, env=env
+    return subprocess.Popen(
+        [sys.executable, __file__, "--child", *args],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
-    for line in out.stdout.splitlines():
+
+
+def _wait(proc: subprocess.Popen) -> dict:
+    out, err = proc.communicate()
+    for line in out.splitlines():
         if line.startswith("RESULT "):
             return json.loads(line[7:])
-    return {"error": (out.stderr.strip().splitlines() or ["no output"])[-1]}
+    return {"error": (err.strip().splitlines() or ["no output"])[-1]}
+
+
+def physics_limit(steps: int) -> tuple[float, str]:
+    """The best raw physics rate of 16 envs on both cores: one process with a 2-thread pool, or
+    two processes with 8 single-threaded envs each, measured at the same time."""
+    pool = _child(["physics", str(NUM_ENVS), "2", str(steps)]).get("physics_fps", 0.0)
+    pair = [_spawn(["physics", str(NUM_ENVS // 2), "1", str(steps)]) for _ in range(2)]
+    split = sum(_wait(p).get("physics_fps", 0.0) for p in pair)
+    print(
+        f"physics: 1 process x 2 threads {pool:.0f} frames/s; "
+        f"2 processes x 1 thread {split:.0f} frames/s"
+    )
+    return (pool, "pool") if pool >= split else (split, "processes")
+
+
+# (collector workers, physics threads per worker): in-process with a thread pool, or one env
+# worker process per core.
+LAYOUTS = ((1, 2), (2, 1))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--batches", type=int, default=4, help="PPO batches per trainer run")
-    parser.add_argument("--physics-threads", type=int, default=2)
     parser.add_argument("--settings", nargs="*", default=["a", "b"], choices=list(SETTINGS))
     parser.add_argument("--skip-sb3", action="store_true")
     parser.add_argument("--child", nargs=argparse.REMAINDER)
@@ -290,53 +326,54 @@ def main() -> None:
     if args.child:
         kind, *rest = args.child
         {
-            "ours": lambda: measure_ours(rest[0], int(rest[1]), int(rest[2])),
-            "sb3": lambda: measure_sb3(rest[0], int(rest[1]), int(rest[2])),
+            "ours": lambda: measure_ours(rest[0], *map(int, rest[1:4])),
+            "sb3": lambda: measure_sb3(rest[0], int(rest[1]), 1),
             "limit": lambda: measure_update_limit(rest[0], int(rest[1])),
-            "physics": lambda: measure_physics(int(rest[0]), int(rest[1])),
+            "physics": lambda: measure_physics(*map(int, rest[:3])),
         }[kind]()
         return
     started = time.time()
-    physics = _child(["physics", str(args.physics_threads), "300"])
-    print(
-        f"physics limit ({NUM_ENVS} envs, {args.physics_threads} threads): "
-        f"{physics.get('physics_fps', float('nan')):.0f} frames/s"
-    )
+    physics, _ = physics_limit(300)
     rows = []
     for setting in args.settings:
         limit = _child(["limit", setting, "30" if setting == "a" else "6"])
-        ours = _child(["ours", setting, str(args.batches), str(args.physics_threads)])
-        sb3 = {} if args.skip_sb3 else _child(["sb3", setting, "3", str(args.physics_threads)])
+        ours = {
+            f"ours {w}x{t}": _child(["ours", setting, str(args.batches), str(w), str(t)])
+            for w, t in LAYOUTS
+        }
+        sb3 = {} if args.skip_sb3 else _child(["sb3", setting, "3"])
         rows.append((setting, limit, ours, sb3))
-    print(f"\n{'':<4}{'':<10}{'collect':>9}{'update':>9}{'e2e':>9}{'peak GB':>9}")
+    print(
+        f"\n{'':<4}{'':<12}{'collect':>9}{'update':>9}{'e2e':>9}{'peak GB':>9}"
+        "   (ours WxT: W env worker processes x T physics threads)"
+    )
     for setting, limit, ours, sb3 in rows:
         print(f"({setting}) {SETTINGS[setting]['label']}")
-        for name, r in (("ours", ours), ("sb3", sb3)):
+        for name, r in (*ours.items(), ("sb3", sb3)):
             if not r:
                 continue
             if "error" in r:
-                print(f"    {name:<10}error: {r['error']}")
+                print(f"    {name:<12}error: {r['error']}")
                 continue
             print(
-                f"    {name:<10}{r['collect_fps']:>9.0f}{r['update_fps']:>9.0f}"
+                f"    {name:<12}{r['collect_fps']:>9.0f}{r['update_fps']:>9.0f}"
                 f"{r['e2e_fps']:>9.0f}{r['peak_rss_gb']:>9.2f}"
             )
-        u, p = limit.get("update_fps", float("nan")), physics.get("physics_fps", float("nan"))
-        bound = 1.0 / (1.0 / p + 1.0 / u)
+        u = limit.get("update_fps", float("nan"))
+        bound = 1.0 / (1.0 / physics + 1.0 / u)
         print(
-            f"    update limit {u:.0f} frames/s ({limit.get('ms_per_minibatch', 0):.1f} ms per "
-            f"minibatch); sequential bound 1/(1/physics + 1/update) {bound:.0f} frames/s"
+            f"    limits: physics {physics:.0f}, update {u:.0f} frames/s "
+            f"({limit.get('ms_per_minibatch', 0):.1f} ms per minibatch), sequential bound "
+            f"1/(1/physics + 1/update) {bound:.0f} frames/s"
         )
-        if "e2e_fps" in ours:
+        for name, r in ours.items():
+            if "e2e_fps" not in r:
+                continue
+            vs_sb3 = f", ours/sb3 {r['e2e_fps'] / sb3['e2e_fps']:.2f}" if sb3.get("e2e_fps") else ""
             print(
-                f"    ratios: update/limit {ours['update_fps'] / u:.2f} (>= 0.8), "
-                f"collect/physics {ours['collect_fps'] / p:.2f} (>= 0.7), "
-                f"e2e/bound {ours['e2e_fps'] / bound:.2f} (>= 0.7)"
-                + (
-                    f", ours/sb3 {ours['e2e_fps'] / sb3['e2e_fps']:.2f}"
-                    if sb3.get("e2e_fps")
-                    else ""
-                )
+                f"    {name}: update/limit {r['update_fps'] / u:.2f} (>= 0.8), "
+                f"collect/physics {r['collect_fps'] / physics:.2f} (>= 0.7), "
+                f"e2e/bound {r['e2e_fps'] / bound:.2f} (>= 0.7){vs_sb3}"
             )
     print(f"\ntotal {time.time() - started:.0f} s")
 
