@@ -7,25 +7,19 @@ joint angles - joint angles, or target fingertip positions - fingertip positions
 observation block (the fingertip positions of reach) and in their reward and failure terms, so
 :class:`FreeHandEnv` does everything else once:
 
-* ``N`` simulators in a :class:`~curriculum_rl.envs.mujoco_batch.MujocoBatch`, stepped
-  ``frame_skip`` substeps per control step on its thread pool, ordered so that the post-step
-  kinematics come for free (:meth:`FreeHandEnv._step_one`); the post-step state (qpos, qvel, act,
-  and what the task needs besides) is copied out by the worker right after its physics;
+* the ``BatchedEnv`` protocol, episode bookkeeping and instability handling of
+  :class:`~curriculum_rl_tasks.hand_env.HandTaskEnv` (Baoding's semantics);
+* stepping ``frame_skip`` substeps per control step on the batch's thread pool, ordered so that
+  the post-step kinematics come for free (:meth:`FreeHandEnv._step_one`); the post-step state
+  (qpos, qvel, act, and what the task needs besides) is copied out by the worker right after its
+  physics;
 * observation ``[head, hand_qvel_dt, *task blocks, error, act]`` (``head`` = the 23 joint angles,
   or with ``observation="proprio"`` the 39 muscle lengths, velocities and forces), float32;
-* reward ``sum_k w_k r_k`` over the task's terms, per-env weights taken from the episode's params;
-* termination on the task's failure condition or a physics instability, truncation at
-  ``episode_steps``;
-* episode statistics ``solved_fraction`` (solved steps / ``episode_steps``: steps an early
-  termination cuts off count as unsolved, like Baoding's Equation 1), the error norm of the last
-  step (``<task>_error``), ``effort`` (mean over the episode's steps of ``||act|| / 39``), plus
-  ``episode_return``, ``episode_length`` and ``unstable``;
+* termination on the task's failure condition or a physics instability (the error then keeps
+  its last finite value), truncation at ``episode_steps``;
+* episode statistics ``solved_fraction``, the error norm of the last step (``<task>_error``) and
+  ``effort``, plus ``episode_return``, ``episode_length`` and ``unstable``;
 * the optional ``RecordableEnv`` hooks and the target sites for rendering.
-
-Semantics as in Baoding: :meth:`FreeHandEnv.reset` before the first step; ``set_params`` applies at
-each env's next reset; an env whose episode ended is not stepped again until it is reset (same
-observation, zero reward, same flags and statistics); an unstable env ends its episode with
-``terminated`` and ``unstable = 1`` and keeps its last finite observation.
 """
 
 from __future__ import annotations
@@ -37,85 +31,44 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE, StepResult
-from curriculum_rl.envs.mujoco_batch import (
-    MUSCLE_ACTION_MAPPINGS,
-    MujocoBatch,
-    is_unstable,
-    muscle_ctrl,
-    spawn_generators,
-)
+from curriculum_rl.envs.mujoco_batch import is_unstable
 from curriculum_rl_tasks import myohand
+from curriculum_rl_tasks.hand_env import (
+    NJ,
+    NU,
+    OBSERVATIONS,
+    PROPRIO_HEAD,
+    HandEnvConfig,
+    HandTaskEnv,
+    Rows,
+    obs_layout,
+)
 
-NU = myohand.NUM_MUSCLES
-NJ = myohand.NUM_JOINTS
 NTIP = len(myohand.TIP_SITES)
-OBSERVATIONS = ("joints", "proprio")
 TARGET_SITE_SUFFIX = "_target"
 
 
 @dataclass(frozen=True)
-class FreeHandEnvConfig:
-    """Run-wide options of the object-free hand tasks (not changed by curriculum stages)."""
+class FreeHandEnvConfig(HandEnvConfig):
+    """Run-wide options of the object-free hand tasks (not changed by curriculum stages).
 
-    # "joints" (MyoSuite's layout) or "proprio" (the joint angles replaced by the 39 muscle
-    # lengths, velocities and forces at the post-step state).
-    observation: str = "joints"
-    # "sigmoid" (MyoSuite: 1/(1+exp(-5(a-0.5)))) or "linear" ((a+1)/2) muscle excitation map.
-    action_mapping: str = "sigmoid"
-    # Threads stepping the physics of the batch (mj_step releases the GIL).
-    physics_threads: int = 1
+    See :class:`~curriculum_rl_tasks.hand_env.HandEnvConfig`; the hand build defaults to
+    :data:`~curriculum_rl_tasks.myohand.COMPOSED`, MyoSuite's ``hand_pose`` recipe: myo-sim
+    physics, no colliders, the forearm placed where MyoSuite puts it (the legacy world frame the
+    reach boxes are in), myo-sim's thumb-CMC ranges and little-finger DIP axis (the pose targets
+    assume them).
+    """
+
     # Physics substeps per control step (0.002 s each: 50 Hz control).
     frame_skip: int = 10
     # Control steps per episode (truncation).
     episode_steps: int = 100
-    # The hand build (curriculum_rl_tasks.myohand.HandOptions); the defaults are COMPOSED,
-    # MyoSuite's `hand_pose` recipe. Inertia floor (kg m^2) of every body, None = myo-sim's.
     hand_inertia_floor: float | None = None
-    # "none" (no colliders, as MyoSuite's composed hand), "legacy", "myosim" or "palm".
     hand_collision: str = "none"
-    # solimp of the hand's collision geoms; None keeps myo-sim's.
     hand_skin_solimp: tuple[float, ...] | None = None
-    # Restore the legacy lunate mass (~14.2 g of pruned wrap geometry).
     hand_lunate_phantom_mass: bool = False
-    # Place the forearm where MyoSuite puts it (the legacy world frame the reach boxes are in).
-    hand_legacy_placement: bool = True
-    # Legacy radius inertia instead of myo-sim's 1e-3 floor.
     hand_legacy_radius_inertia: bool = False
-    # Legacy thumb-CMC ranges and little-finger DIP axis (MyoSuite's composed hand has
-    # myo-sim's; the pose targets assume them).
     hand_legacy_kinematics: bool = False
-
-    def __post_init__(self) -> None:
-        if isinstance(self.hand_skin_solimp, list):  # from YAML / OmegaConf
-            object.__setattr__(self, "hand_skin_solimp", tuple(self.hand_skin_solimp))
-        if self.hand_collision not in myohand.COLLISION_MODES:
-            raise ValueError(
-                f"hand_collision must be one of {myohand.COLLISION_MODES}, "
-                f"got {self.hand_collision!r}"
-            )
-        if self.observation not in OBSERVATIONS:
-            raise ValueError(f"observation must be one of {OBSERVATIONS}, got {self.observation!r}")
-        if self.action_mapping not in MUSCLE_ACTION_MAPPINGS:
-            raise ValueError(
-                f"action_mapping must be one of {MUSCLE_ACTION_MAPPINGS}, "
-                f"got {self.action_mapping!r}"
-            )
-        if self.physics_threads < 1 or self.frame_skip < 1 or self.episode_steps < 1:
-            raise ValueError("physics_threads, frame_skip and episode_steps must be >= 1")
-
-    @property
-    def hand(self) -> myohand.HandOptions:
-        """The :class:`~curriculum_rl_tasks.myohand.HandOptions` these fields describe."""
-        return myohand.HandOptions(
-            inertia_floor=self.hand_inertia_floor,
-            collision=self.hand_collision,
-            skin_solimp=self.hand_skin_solimp,  # type: ignore[arg-type]
-            lunate_phantom_mass=self.hand_lunate_phantom_mass,
-            legacy_placement=self.hand_legacy_placement,
-            legacy_radius_inertia=self.hand_legacy_radius_inertia,
-            legacy_kinematics=self.hand_legacy_kinematics,
-        )
 
 
 @dataclass(frozen=True)
@@ -183,7 +136,7 @@ def scale(u: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     return np.where(low == high, low, low + (high - low) * u)
 
 
-class FreeHandEnv:
+class FreeHandEnv(HandTaskEnv):
     """``num_envs`` object-free MyoHand simulators stepped together (a ``BatchedEnv``).
 
     Subclasses set the class attributes and implement the hooks:
@@ -204,60 +157,25 @@ class FreeHandEnv:
         scene: the compiled hand (see :func:`compile_free_hand`).
     """
 
-    reward_terms: tuple[str, ...] = ()
     error_name = "error"
     error_size = 0
     task_blocks: tuple[tuple[str, int], ...] = ()
     needs_tips = False
     draw_size = 0
-    params_type: type = object
     metric_names: tuple[str, ...] = ("solved_fraction", "error", "effort")
-    has_conditions = False
 
     def __init__(
         self, num_envs: int, params: Any, config: FreeHandEnvConfig, seed: int, scene: FreeHandScene
     ) -> None:
-        self.config = cfg = config
         self.scene = scene
-        self.sim = MujocoBatch(scene.model, num_envs, cfg.physics_threads)
-        self.num_envs = n = int(num_envs)
-        self.action_size = NU
-        self.layout = self.obs_layout(cfg.observation)
-        self.observation_size = self.layout["act"].stop
-        self.max_episode_steps = cfg.episode_steps
-        self.frame_skip = cfg.frame_skip
-        self.dt = cfg.frame_skip * scene.model.opt.timestep
-        self._proprio = cfg.observation == "proprio"
-        self._pending = self._check_params(params)
-        self.params: list[Any] = [self._pending] * n
-
-        nterms = len(self.reward_terms)
-        self.weights = np.zeros((n, nterms))
-        # Episode progress.
-        self.counter = np.zeros(n, dtype=np.int64)
-        self.episode_return = np.zeros(n)
-        self.solved_steps = np.zeros(n)
-        self.effort_sum = np.zeros(n)
-        self.ep_unstable = np.zeros(n)
+        n = int(num_envs)
         self.error_norm = np.zeros(n)  # the last step's error norm
-        self.terms = np.zeros((n, nterms))  # the last step's reward terms
-        # Envs start "not running": call reset() first (stepping them before is a no-op).
-        self.done = np.ones(n, dtype=bool)
-        self.terminated = np.zeros(n, dtype=bool)
-        self.truncated = np.zeros(n, dtype=bool)
-        # Post-step buffers filled by the physics workers.
-        self.qpos = np.zeros((n, NJ))
-        self.qvel = np.zeros((n, NJ))
-        self.act = np.zeros((n, NU))
         self.tips = np.zeros((n, 3 * NTIP))
         self._tips3 = self.tips.reshape(n, NTIP, 3)  # a view, for np.take(out=...)
         self._unstable = np.zeros(n, dtype=bool)
-        self.muscle = np.zeros((n, 3, NU)) if self._proprio else None
-        self.obs = np.zeros((n, self.observation_size), dtype=np.float32)
-        self._ctrl = np.zeros((n, NU))
         self._tip_site = scene.tip_site
         self._scratch: mujoco.MjData | None = None
-        self.seed(seed)
+        self._setup(n, params, config, seed, scene.model, self.obs_layout(config.observation))
 
     # ------------------------------------------------------------------------------ layout
 
@@ -267,85 +185,24 @@ class FreeHandEnv:
         if observation == "joints":
             head: tuple[tuple[str, int], ...] = (("hand_qpos", NJ),)
         elif observation == "proprio":
-            head = (("muscle_length", NU), ("muscle_velocity", NU), ("muscle_force", NU))
+            head = PROPRIO_HEAD
         else:
             raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
-        blocks = (
-            *head, ("hand_qvel_dt", NJ), *cls.task_blocks, (cls.error_name, cls.error_size),
-            ("act", NU),
+        tail = (
+            ("hand_qvel_dt", NJ), *cls.task_blocks, (cls.error_name, cls.error_size), ("act", NU)
         )  # fmt: skip
-        out, start = {}, 0
-        for name, size in blocks:
-            out[name] = slice(start, start + size)
-            start += size
-        return out
-
-    # ----------------------------------------------------------------------------- protocol
-
-    def seed(self, seed: int) -> None:
-        """Re-seed: env ``i`` draws from ``SeedSequence(seed).spawn(N)[i]``."""
-        self.rngs = spawn_generators(seed, self.num_envs)
-
-    def set_params(self, params: Any) -> None:
-        """Use ``params`` from each env's next :meth:`reset` on (never mid-episode)."""
-        self._pending = self._check_params(params)
-
-    def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
-        """Start new episodes where ``mask`` is true (all if ``None``); return ``[N, obs]``."""
-        idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
-        for i in idx:
-            self._reset_one(int(i))
-        if idx.size:
-            self._write_obs(idx, self._error(idx))
-        return self.obs.copy()
-
-    def step(self, action: np.ndarray) -> StepResult:
-        """Advance every running env by one control step (``frame_skip`` physics substeps)."""
-        n = self.num_envs
-        action = np.asarray(action, dtype=np.float64).reshape(n, NU)
-        muscle_ctrl(action, self.config.action_mapping, out=self._ctrl)
-        idx = np.flatnonzero(~self.done)
-        reward = np.zeros(n, dtype=np.float32)
-        if idx.size:
-            self._unstable[idx] = False
-            self.sim.map(self._step_one, idx)
-            self.counter[idx] += 1
-            reward[idx] = self._advance(idx, self._unstable[idx])
-        episode = {
-            EPISODE_RETURN: self.episode_return.copy(),
-            EPISODE_LENGTH: self.counter.astype(np.float64),
-            UNSTABLE: self.ep_unstable.copy(),
-            "solved_fraction": self.solved_steps / self.max_episode_steps,
-            self.metric_names[1]: self.error_norm.copy(),
-            "effort": self.effort_sum / np.maximum(self.counter, 1),
-        }
-        return StepResult(
-            self.obs.copy(), reward, self.terminated.copy(), self.truncated.copy(), episode
-        )
-
-    def close(self) -> None:
-        """Stop the physics threads."""
-        self.sim.close()
+        return obs_layout(head, tail)
 
     # --------------------------------------------------------------- RecordableEnv (optional)
 
     def step_record(self) -> dict[str, np.ndarray]:
-        """The last step's hand state, muscle excitations/activations and reward terms."""
-        out = {
-            "qpos": self.qpos.copy(),
-            "qvel": self.qvel.copy(),
-            "ctrl": self._ctrl.copy(),
-            "muscle_act": self.act.copy(),
-        }
+        """The last step's hand state, muscle excitations/activations (fingertip positions) and
+        reward terms."""
+        out = self._hand_record()
         if self.needs_tips:
             out["tip_pos"] = self.tips.copy()
-        for k, name in enumerate(self.reward_terms):
-            out[f"reward/{name}"] = self.terms[:, k].copy()
+        out.update(self._terms_record())
         return out
-
-    def episode_record(self) -> dict[str, np.ndarray]:
-        """The running episodes' draws (task-specific)."""
-        return {}
 
     # ------------------------------------------------------------------------------ render
 
@@ -375,17 +232,17 @@ class FreeHandEnv:
         ``draw_size`` uniforms ``u``; return its start joint angles ``[23]``."""
         raise NotImplementedError
 
-    def _error(self, sel: slice | np.ndarray) -> np.ndarray:
+    def _error(self, sel: Rows) -> np.ndarray:
         """The error vectors (target - current) of envs ``sel`` from the gathered state."""
         raise NotImplementedError
 
     def _score(
-        self, sel: slice | np.ndarray, dist: np.ndarray, act_norm: np.ndarray
+        self, sel: Rows, dist: np.ndarray, act_norm: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(terms [n, T], solved [n], failed [n])`` of envs ``sel`` after a step."""
         raise NotImplementedError
 
-    def _task_obs(self, rows: slice | np.ndarray) -> tuple[np.ndarray, ...]:
+    def _task_obs(self, rows: Rows) -> tuple[np.ndarray, ...]:
         """Values of ``task_blocks`` for envs ``rows``."""
         return ()
 
@@ -395,33 +252,24 @@ class FreeHandEnv:
 
     # ---------------------------------------------------------------------------- internals
 
-    def _check_params(self, params: Any) -> Any:
-        if not isinstance(params, self.params_type):
-            raise TypeError(
-                f"{type(self).__name__} params must be {self.params_type.__name__}, "
-                f"got {type(params).__name__}"
-            )
-        return params
-
-    def _reset_one(self, i: int) -> None:
-        p = self._pending
-        self.params[i] = p
+    def _reset_one(self, i: int, params: Any) -> None:
         # One draw of all uniforms in a fixed layout, whatever the params: the stream never
         # depends on branches (and one generator call is cheaper than many).
         u = self.rngs[i].random(self.draw_size)
         self.sim.reset_data(i)
         m, d = self.sim.models[i], self.sim.datas[i]
-        d.qpos[:NJ] = self._draw(i, p, u)
-        self.counter[i] = 0
-        self.episode_return[i] = 0.0
-        self.solved_steps[i] = 0.0
-        self.effort_sum[i] = 0.0
-        self.ep_unstable[i] = 0.0
-        self.terms[i] = 0.0
-        self.done[i] = self.terminated[i] = self.truncated[i] = False
+        d.qpos[:NJ] = self._draw(i, params, u)
         mujoco.mj_step1(m, d)  # the post-reset state, as _step_one leaves every step
         self._gather(i, m, d)
         self.error_norm[i] = np.linalg.norm(self._error(np.array([i]))[0])
+
+    def _reset_obs(self, idx: np.ndarray) -> None:
+        self._write_obs(idx, self._error(idx))
+
+    def _physics(self, idx: np.ndarray) -> np.ndarray:
+        self._unstable[idx] = False
+        self.sim.map(self._step_one, idx)
+        return self._unstable[idx]
 
     def _step_one(self, i: int) -> None:
         """One control step of env ``i`` (worker thread), leaving the post-step state computed.
@@ -459,7 +307,6 @@ class FreeHandEnv:
         self.act[i] = d.act
 
     def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
-        """Reward, termination, episode bookkeeping and observations of the stepped envs ``idx``."""
         # Plain slices when every env ran (the usual case): no fancy-index copies.
         sel = slice(None) if idx.size == self.num_envs else idx
         unstable = (
@@ -467,44 +314,26 @@ class FreeHandEnv:
         )
         err = self._error(sel)
         dist = np.sqrt(np.einsum("ij,ij->i", err, err))
-        act = self.act[sel]
-        act_norm = np.sqrt(np.einsum("ij,ij->i", act, act)) / NU
+        act_norm = self._act_norm(sel)
         terms, solved, failed = self._score(sel, dist, act_norm)
         if unstable.any():  # an unstable step earns nothing (all terms 0)
             terms[unstable] = 0.0
             act_norm[unstable] = 0.0
             dist[unstable] = self.error_norm[sel][unstable]  # keep the last finite error
             solved &= ~unstable
-        reward = np.einsum("ij,ij->i", self.weights[sel], terms)
-        self.terms[sel] = terms
-        self.episode_return[sel] += reward
-        self.solved_steps[sel] += solved
-        self.effort_sum[sel] += act_norm
+        reward = self._finish_step(sel, terms, solved, act_norm, failed, unstable)
         self.error_norm[sel] = dist
-        terminated = failed | unstable
-        truncated = (self.counter[sel] >= self.max_episode_steps) & ~terminated
-        self.terminated[sel] = terminated
-        self.truncated[sel] = truncated
-        self.done[sel] = terminated | truncated
-        self.ep_unstable[sel] = unstable
-
-        # Observations; an unstable env keeps its previous (finite) one.
-        if unstable.any():
-            good = ~unstable
-            self._write_obs(np.arange(self.num_envs)[sel][good], err[good])
-        else:
-            self._write_obs(sel, err)
+        good, rows = self._stable_rows(sel, unstable)
+        self._write_obs(rows, err[good])
         return reward
 
-    def _write_obs(self, rows: slice | np.ndarray, err: np.ndarray) -> None:
+    def _episode_stats(self) -> dict[str, np.ndarray]:
+        return {self.metric_names[1]: self.error_norm.copy(), "effort": self._effort()}
+
+    def _write_obs(self, rows: Rows, err: np.ndarray) -> None:
         """Observation rows of envs ``rows`` from the gathered state and their errors."""
         lay, obs = self.layout, self.obs
-        if self._proprio:
-            obs[rows, lay["muscle_length"]] = self.muscle[rows, 0]
-            obs[rows, lay["muscle_velocity"]] = self.muscle[rows, 1]
-            obs[rows, lay["muscle_force"]] = self.muscle[rows, 2]
-        else:
-            obs[rows, lay["hand_qpos"]] = self.qpos[rows]
+        self._write_hand(rows, "hand_qpos", None)
         obs[rows, lay["hand_qvel_dt"]] = self.qvel[rows] * self.dt
         for (name, _), value in zip(self.task_blocks, self._task_obs(rows), strict=True):
             obs[rows, lay[name]] = value

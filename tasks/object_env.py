@@ -1,12 +1,13 @@
 """The batched-env machinery the MyoHand object tasks (``reorient``, ``pen``) share.
 
-:class:`ObjectTaskEnv` implements the ``BatchedEnv`` protocol -- seeding, params applied at each
-env's next reset, stepping on a :class:`~curriculum_rl.envs.mujoco_batch.MujocoBatch`, frozen done
-envs, instability handling, reward as weights x terms, per-episode bookkeeping -- the way
-Baoding's env does. A task subclass supplies the scene and four hooks:
+:class:`ObjectTaskEnv` is a :class:`~curriculum_rl_tasks.hand_env.HandTaskEnv` (seeding, params
+applied at each env's next reset, frozen done envs, instability handling, reward as weights x
+terms, per-episode bookkeeping, all as in Baoding) for one rigid object on six joints. A task
+subclass supplies the scene and four hooks:
 
 * :meth:`~ObjectTaskEnv._start_episode`: the episode's draws from one vector of uniforms, model
-  edits, and the start state in the env's ``MjData``;
+  edits, and the start state in the env's ``MjData`` (:meth:`~ObjectTaskEnv._place_rsi_start`
+  places a reference-state start clear of the hand);
 * :meth:`~ObjectTaskEnv._evaluate`: reward terms, solved and dropped flags from the gathered
   post-step state (vectorised over envs), plus whatever the observation needs;
 * :meth:`~ObjectTaskEnv._commit`: observation rows (and any previous-step quantities) of the
@@ -16,188 +17,110 @@ Baoding's env does. A task subclass supplies the scene and four hooks:
 Every step the workers copy ``qpos``, ``qvel`` and ``act`` of each stepped env (and, for the
 ``proprio`` observation, muscle length/velocity/force at the post-step state); the object tasks
 compute their object's pose from its joints in closed form, so no ``mj_kinematics`` is needed.
+
+Also here: :class:`ObjectEnvConfig` (the run-wide options, with the object's hinge armature),
+:class:`ObjectParams` (what the tasks' params classes share) and :func:`render_object_env`.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE, StepResult
-from curriculum_rl.envs.mujoco_batch import MujocoBatch, muscle_ctrl, spawn_generators
-from curriculum_rl_tasks import myohand, objects
+from curriculum_rl_tasks import objects
+from curriculum_rl_tasks.hand_env import PROPRIO_HEAD as PROPRIO_HEAD
+from curriculum_rl_tasks.hand_env import HandEnvConfig, HandTaskEnv, Rows
+from curriculum_rl_tasks.hand_env import obs_layout as obs_layout
 
-NU = myohand.NUM_MUSCLES
-NJ = myohand.NUM_JOINTS
 # An episode counts as a success when it was solved on more than this many steps (MyoSuite's
 # ``evaluate_success`` and die score: ``successful_steps=5``).
 SUCCESS_MIN_STEPS = 5
 
-
-def obs_layout(
-    head: tuple[tuple[str, int], ...], tail: tuple[tuple[str, int], ...]
-) -> dict[str, slice]:
-    """Name -> slice of consecutive blocks ``head + tail``."""
-    out, start = {}, 0
-    for name, size in (*head, *tail):
-        out[name] = slice(start, start + size)
-        start += size
-    return out
-
-
-# Env rows: a slice (all envs) or an index array.
-Rows = slice | np.ndarray
 # What ObjectTaskEnv._evaluate returns: terms [n, T], solved [n], dropped [n], act_norm [n], and
 # the per-env arrays the observation needs.
 Evaluation = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]
 
-# The "proprio" observation's head: muscle lengths (m), velocities (m/s), forces (N).
-PROPRIO_HEAD = (("muscle_length", NU), ("muscle_velocity", NU), ("muscle_force", NU))
+
+@dataclass(frozen=True)
+class ObjectEnvConfig(HandEnvConfig):
+    """Run-wide options of the object tasks: those of
+    :class:`~curriculum_rl_tasks.hand_env.HandEnvConfig` and the object's hinge armature."""
+
+    # Armature (kg m^2) of the object's three hinges (MyoSuite: 0). They are Euler angles: at
+    # gimbal lock their mass matrix is singular, the outer angles' rates blow up (1e6 rad/s) and
+    # the physics can go unstable; 1e-6 (1% of the smallest object inertia, 1e-4) keeps it
+    # regular. The object's dynamics change by about that 1%.
+    object_hinge_armature: float = 1e-6
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.object_hinge_armature < 0.0:
+            raise ValueError(
+                f"object_hinge_armature must be >= 0, got {self.object_hinge_armature}"
+            )
 
 
-class ObjectTaskEnv:
+class ObjectParams:
+    """Mixin of the object tasks' params dataclasses: reward weights by name, shared checks.
+
+    A subclass sets ``reward_terms`` (a plain class attribute, not a field) and has the fields
+    ``weight_<term>`` for each, ``rsi_probability`` and ``rsi_distance``.
+    """
+
+    reward_terms: tuple[str, ...] = ()
+    rsi_probability: float
+    rsi_distance: tuple[float, float]
+
+    @property
+    def weights(self) -> tuple[float, ...]:
+        """The reward weights in ``reward_terms`` order."""
+        return tuple(getattr(self, f"weight_{t}") for t in self.reward_terms)
+
+    def _check_ranges_and_rsi(self, ranges: tuple[str, ...]) -> None:
+        """``(min, max)`` ranges with min <= max; RSI probability and distances in [0, 1]."""
+        for name in ranges:
+            r = getattr(self, name)
+            if len(r) != 2 or not r[0] <= r[1]:
+                raise ValueError(f"{name} must be a (min, max) range with min <= max: {r!r}")
+        if not 0.0 <= self.rsi_probability <= 1.0:
+            raise ValueError(f"rsi_probability must be in [0, 1], got {self.rsi_probability}")
+        if not 0.0 <= self.rsi_distance[0] <= self.rsi_distance[1] <= 1.0:
+            raise ValueError(f"rsi_distance must lie in [0, 1], got {self.rsi_distance!r}")
+
+
+class ObjectTaskEnv(HandTaskEnv):
     """``num_envs`` hand-object simulators stepped together (see the module docstring).
 
     Subclasses set :attr:`reward_terms`, :attr:`metric_names`, :attr:`params_type`,
-    :attr:`uniforms` (the length of the per-reset draw) and implement the hooks.
+    :attr:`uniforms` (the length of the per-reset draw), ``scene`` (with ``frame``, ``qpos_adr``,
+    ``geoms``, ``hand_geoms`` and ``start_gap``) and implement the hooks.
 
     Args:
         num_envs: number of simulators.
         params: task parameters of the first episodes (see :meth:`set_params`).
-        config: run-wide options with ``observation``, ``action_mapping``, ``physics_threads``,
-            ``frame_skip`` and ``episode_steps``.
+        config: run-wide options.
         seed: seed of the per-env random generators (see :meth:`seed`).
         model: the compiled scene (shared by all envs until one edits its model).
         layouts: observation variant -> layout (name -> slice).
     """
 
-    reward_terms: tuple[str, ...] = ()
-    metric_names: tuple[str, ...] = ()
-    params_type: type = object
     uniforms: int = 0
-    has_conditions = False
     condition_names: tuple[str, ...] = ()
+    scene: Any
 
     def __init__(
         self,
         num_envs: int,
         params: Any,
-        config: Any,
+        config: ObjectEnvConfig,
         seed: int,
         model: mujoco.MjModel,
         layouts: dict[str, dict[str, slice]],
     ) -> None:
-        self.config = config
-        self.sim = MujocoBatch(model, num_envs, config.physics_threads)
-        self.num_envs = n = int(num_envs)
-        self.action_size = NU
-        self.layout = layouts[config.observation]
-        self.observation_size = max(s.stop for s in self.layout.values())
-        self.max_episode_steps = config.episode_steps
-        self.frame_skip = config.frame_skip
-        self.dt = config.frame_skip * model.opt.timestep
-        self._proprio = config.observation == "proprio"
-        self._pending = self._check_params(params)
-        self.params: list[Any] = [self._pending] * n
-        self.weights = np.zeros((n, len(self.reward_terms)))
-        # Episode progress.
-        self.counter = np.zeros(n, dtype=np.int64)
-        self.episode_return = np.zeros(n)
-        self.solved_steps = np.zeros(n)
-        self.effort_sum = np.zeros(n)
-        self.ep_unstable = np.zeros(n)
-        self.terms = np.zeros((n, len(self.reward_terms)))  # the last step's reward terms
-        # Envs start "not running": call reset() first (stepping them before is a no-op).
-        self.done = np.ones(n, dtype=bool)
-        self.terminated = np.zeros(n, dtype=bool)
-        self.truncated = np.zeros(n, dtype=bool)
-        # Post-step buffers filled by the physics workers.
-        self.qpos = np.zeros((n, model.nq))
-        self.qvel = np.zeros((n, model.nv))
-        self.act = np.zeros((n, model.na))
-        self.muscle = np.zeros((n, 3, NU)) if self._proprio else None
-        self.obs = np.zeros((n, self.observation_size), dtype=np.float32)
-        self._ctrl = np.zeros((n, NU))
-        self.seed(seed)
-
-    # ----------------------------------------------------------------------------- protocol
-
-    def seed(self, seed: int) -> None:
-        """Re-seed: env ``i`` draws from ``SeedSequence(seed).spawn(N)[i]``."""
-        self.rngs = spawn_generators(seed, self.num_envs)
-
-    def set_params(self, params: Any) -> None:
-        """Use ``params`` from each env's next :meth:`reset` on (never mid-episode)."""
-        self._pending = self._check_params(params)
-
-    def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
-        """Start new episodes where ``mask`` is true (all if ``None``); return ``[N, obs]``."""
-        idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
-        for i in idx:
-            i = int(i)
-            p = self._pending
-            self.params[i] = p
-            self.weights[i] = p.weights
-            # One draw of all uniforms in a fixed layout, whatever the params: the stream never
-            # depends on branches, and one generator call is far cheaper than many.
-            self._start_episode(i, p, self.rngs[i].random(self.uniforms))
-            self.counter[i] = 0
-            self.episode_return[i] = 0.0
-            self.solved_steps[i] = 0.0
-            self.effort_sum[i] = 0.0
-            self.ep_unstable[i] = 0.0
-            self.terms[i] = 0.0
-            self.done[i] = self.terminated[i] = self.truncated[i] = False
-            self._gather(i, self.sim.models[i], self.sim.datas[i])
-        if idx.size:
-            *_, context = self._evaluate(idx)
-            self._commit(idx, context)
-        return self.obs.copy()
-
-    def step(self, action: np.ndarray) -> StepResult:
-        """Advance every running env by one control step (``frame_skip`` physics substeps)."""
-        n = self.num_envs
-        action = np.asarray(action, dtype=np.float64).reshape(n, NU)
-        muscle_ctrl(action, self.config.action_mapping, out=self._ctrl)
-        idx = np.flatnonzero(~self.done)
-        reward = np.zeros(n, dtype=np.float32)
-        if idx.size:
-            unstable_all = self.sim.step(
-                self._ctrl, self.frame_skip, idx, self._gather, check_finite=False
-            )
-            self.counter[idx] += 1
-            reward[idx] = self._advance(idx, unstable_all[idx])
-        episode = {
-            EPISODE_RETURN: self.episode_return.copy(),
-            EPISODE_LENGTH: self.counter.astype(np.float64),
-            UNSTABLE: self.ep_unstable.copy(),
-            "solved_fraction": self.solved_steps / self.max_episode_steps,
-            "success": (self.solved_steps > SUCCESS_MIN_STEPS).astype(np.float64),
-            "effort": self.effort_sum / np.maximum(self.counter, 1),
-            **self._episode_metrics(),
-        }
-        return StepResult(
-            self.obs.copy(), reward, self.terminated.copy(), self.truncated.copy(), episode
-        )
-
-    def close(self) -> None:
-        """Stop the physics threads."""
-        self.sim.close()
-
-    # --------------------------------------------------------------------- recording helpers
-
-    def _step_record_common(self) -> dict[str, np.ndarray]:
-        out = {
-            "qpos": self.qpos[:, :NJ].copy(),
-            "qvel": self.qvel[:, :NJ].copy(),
-            "ctrl": self._ctrl.copy(),
-            "muscle_act": self.act.copy(),
-        }
-        for k, name in enumerate(self.reward_terms):
-            out[f"reward/{name}"] = self.terms[:, k].copy()
-        return out
+        self._setup(num_envs, params, config, seed, model, layouts[config.observation])
 
     # -------------------------------------------------------------------------- task hooks
 
@@ -223,13 +146,39 @@ class ObjectTaskEnv:
 
     # ---------------------------------------------------------------------------- internals
 
-    def _check_params(self, params: Any) -> Any:
-        if not isinstance(params, self.params_type):
-            raise TypeError(
-                f"{type(self).__name__} params must be {self.params_type.__name__}, "
-                f"got {type(params).__name__}"
-            )
-        return params
+    def _place_rsi_start(
+        self,
+        m: mujoco.MjModel,
+        d: mujoco.MjData,
+        pos: np.ndarray,
+        rot: np.ndarray,
+        clearance: float,
+    ) -> float:
+        """Put the object at ``pos`` / ``rot`` and raise it until it is ``clearance`` from the
+        hand, or as far as it is at the default start if that is less; return the lift (m)."""
+        scene = self.scene
+        d.qpos[scene.qpos_adr : scene.qpos_adr + 6] = scene.frame.joints_for(pos, rot)
+        mujoco.mj_kinematics(m, d)
+        return objects.lift_clear_of_hand(
+            m,
+            d,
+            scene.qpos_adr,
+            scene.frame,
+            scene.geoms,
+            scene.hand_geoms,
+            min(clearance, scene.start_gap),
+        )
+
+    def _reset_one(self, i: int, params: Any) -> None:
+        self.weights[i] = params.weights
+        # One draw of all uniforms in a fixed layout, whatever the params: the stream never
+        # depends on branches, and one generator call is far cheaper than many.
+        self._start_episode(i, params, self.rngs[i].random(self.uniforms))
+        self._gather(i, self.sim.models[i], self.sim.datas[i])
+
+    def _reset_obs(self, idx: np.ndarray) -> None:
+        *_, context = self._evaluate(idx)
+        self._commit(idx, context)
 
     def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """Post-physics (worker thread): copy what the observation needs."""
@@ -239,26 +188,7 @@ class ObjectTaskEnv:
         self.qvel[i] = d.qvel
         self.act[i] = d.act
 
-    def _write_hand(self, rows: Rows, joints: str, velocities: str | None) -> None:
-        """The observation's hand block: joint angles (and velocities x dt) or muscle state.
-
-        ``joints``/``velocities`` name the layout entries of the ``joints`` variant; their
-        sizes say how many of the first hand joints they hold.
-        """
-        lay, obs = self.layout, self.obs
-        if self._proprio:
-            obs[rows, lay["muscle_length"]] = self.muscle[rows, 0]
-            obs[rows, lay["muscle_velocity"]] = self.muscle[rows, 1]
-            obs[rows, lay["muscle_force"]] = self.muscle[rows, 2]
-            return
-        s = lay[joints]
-        obs[rows, s] = self.qpos[rows, : s.stop - s.start]
-        if velocities is not None:
-            s = lay[velocities]
-            obs[rows, s] = self.qvel[rows, : s.stop - s.start] * self.dt
-
     def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
-        """Reward, termination, episode bookkeeping and observations of the stepped envs ``idx``."""
         # Plain slices when every env ran (the usual case): no fancy-index copies.
         sel = slice(None) if idx.size == self.num_envs else idx
         # A NaN or inf anywhere in a row makes its sum non-finite.
@@ -268,22 +198,46 @@ class ObjectTaskEnv:
             terms[unstable] = 0.0
             solved = solved & ~unstable
             act_norm[unstable] = 0.0
-        reward = np.einsum("ij,ij->i", self.weights[sel], terms)
-        self.terms[sel] = terms
-        self.episode_return[sel] += reward
-        self.solved_steps[sel] += solved
-        self.effort_sum[sel] += act_norm
-        terminated = dropped | unstable
-        truncated = (self.counter[sel] >= self.max_episode_steps) & ~terminated
-        self.terminated[sel] = terminated
-        self.truncated[sel] = truncated
-        self.done[sel] = terminated | truncated
-        self.ep_unstable[sel] = unstable
-        # Observations; an unstable env keeps its previous (finite) one.
-        if unstable.any():
-            good = ~unstable
-            rows = np.arange(self.num_envs)[sel][good]
-            self._commit(rows, tuple(c[good] for c in context))
-        else:
-            self._commit(sel, context)
+        reward = self._finish_step(sel, terms, solved, act_norm, dropped, unstable)
+        good, rows = self._stable_rows(sel, unstable)
+        self._commit(rows, tuple(c[good] for c in context))
         return reward
+
+    def _episode_stats(self) -> dict[str, np.ndarray]:
+        return {
+            "success": (self.solved_steps > SUCCESS_MIN_STEPS).astype(np.float64),
+            "effort": self._effort(),
+            **self._episode_metrics(),
+        }
+
+
+_RENDERERS: dict[tuple[int, int, int], Any] = {}
+
+
+def render_object_env(
+    env: ObjectTaskEnv,
+    index: int,
+    width: int,
+    height: int,
+    distance: float,
+    elevation: float,
+) -> np.ndarray:
+    """An RGB frame of env ``index`` looking at the middle of the object and its goal display
+    (needs an OpenGL backend, e.g. ``MUJOCO_GL=osmesa``).
+
+    The goal is the env's mocap body, set at every reset, so nothing needs syncing first.
+    """
+    model, data = env.sim.models[index], env.sim.datas[index]
+    key = (id(model), width, height)
+    renderer = _RENDERERS.get(key)
+    if renderer is None:
+        renderer = _RENDERERS[key] = mujoco.Renderer(model, height=height, width=width)
+    mujoco.mj_kinematics(model, data)
+    camera = mujoco.MjvCamera()
+    mujoco.mjv_defaultFreeCamera(model, camera)
+    obj = data.xpos[env.scene.body]
+    goal = data.xpos[env.scene.target_body]
+    camera.lookat[:] = 0.5 * (obj + goal)
+    camera.distance, camera.elevation, camera.azimuth = distance, elevation, 90.0
+    renderer.update_scene(data, camera)
+    return renderer.render().copy()

@@ -12,6 +12,8 @@ body's own axes and through its origin -- which this module turns into closed-fo
 * :func:`slerp`, for reference-state initialisation (RSI) partway between the default start and
   the goal, and :func:`lift_clear_of_hand`, which raises an object placed that way until it no
   longer intersects the hand any more than the default start does;
+* scene building: the object's joints and contact parameters, its placement with the hand
+  (:func:`place_with_hand`) and its and the hand's collision geoms (:func:`contact_geoms`);
 * :func:`start_qpos` (MyoSuite's object tasks start open, palm up at pro-supination -1.5) and
   :func:`read_muscles` (the ``proprio`` observation block: muscle length, velocity and force at
   the post-step state).
@@ -258,6 +260,40 @@ class ObjectFrame:
         out[:3] = self.rot.T @ (np.asarray(pos) - self.pos)
         out[3:] = mat_to_euler(self.rot.T @ np.asarray(rot))
         return out
+
+
+def place_with_hand(
+    spec: mujoco.MjSpec, hand: myohand.HandOptions, pos: np.ndarray, target_pos: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """World positions of an object and its goal display for the hand ``spec`` is built with.
+
+    Both are given in MyoSuite's legacy world (``pos``, ``target_pos``). A hand not placed like
+    the legacy one (``hand.legacy_placement`` false) carries them along: the object moves with
+    the ``trapezium_r`` bone at the start pose (:func:`myohand.legacy_world_transform`), the
+    goal by the same translation, and both keep their world orientation.
+    """
+    if hand.legacy_placement:
+        return pos, target_pos
+    rot, shift = myohand.legacy_world_transform(myohand.compile_spec(spec), start_qpos())
+    moved = rot @ pos + shift
+    return moved, target_pos + moved - pos
+
+
+def contact_geoms(
+    model: mujoco.MjModel, body: int, target: int
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(object geoms, hand geoms, start gap)`` of an object ``body`` beside a goal ``target``.
+
+    The hand geoms are every other collidable geom off the world body; the start gap is the
+    object's smallest distance (m; negative = touching) to them at the start pose, resolved up
+    to 5 cm.
+    """
+    geoms = collision_geoms_of(model, {body})
+    hand_geoms = collision_geoms_of(model, set(range(1, model.nbody)) - {body, target})
+    data = mujoco.MjData(model)
+    data.qpos[: myohand.NUM_JOINTS] = start_qpos()
+    mujoco.mj_kinematics(model, data)
+    return geoms, hand_geoms, float(min_distance(model, data, geoms, hand_geoms, reach=0.05))
 
 
 def collision_geoms_of(model: mujoco.MjModel, bodies: set[int]) -> np.ndarray:

@@ -38,15 +38,8 @@ import math
 import mujoco
 import numpy as np
 
-from curriculum_rl.envs.batched import (
-    CONDITION,
-    EPISODE_LENGTH,
-    EPISODE_RETURN,
-    UNSTABLE,
-    StepResult,
-)
-from curriculum_rl.envs.mujoco_batch import MujocoBatch, muscle_ctrl, spawn_generators
-from curriculum_rl_tasks import myohand
+from curriculum_rl.envs.batched import CONDITION
+from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.baoding import model as scene_lib
 from curriculum_rl_tasks.baoding.params import (
     CCW,
@@ -61,9 +54,7 @@ from curriculum_rl_tasks.baoding.params import (
     BaodingParams,
     period_range,
 )
-
-NU = myohand.NUM_MUSCLES
-NJ = myohand.NUM_JOINTS
+from curriculum_rl_tasks.hand_env import NJ, NU, PROPRIO_HEAD, HandTaskEnv, Rows, obs_layout
 
 # Observation layouts: name -> slice. "joints" is MyoSuite's 86-dim layout; "proprio" replaces
 # the 23 joint angles by the 39 muscle lengths (m), velocities (m/s) and forces (N, negative =
@@ -73,19 +64,9 @@ _TAIL = (
     ("target1_pos", 3), ("target2_pos", 3), ("target1_err", 3), ("target2_err", 3),
     ("act", NU),
 )  # fmt: skip
-
-
-def _layout(head: tuple[tuple[str, int], ...]) -> dict[str, slice]:
-    out, start = {}, 0
-    for name, size in (*head, *_TAIL):
-        out[name] = slice(start, start + size)
-        start += size
-    return out
-
-
 OBS_LAYOUT: dict[str, dict[str, slice]] = {
-    "joints": _layout((("hand_qpos", NJ),)),
-    "proprio": _layout((("muscle_length", NU), ("muscle_velocity", NU), ("muscle_force", NU))),
+    "joints": obs_layout((("hand_qpos", NJ),), _TAIL),
+    "proprio": obs_layout(PROPRIO_HEAD, _TAIL),
 }
 OBS_SIZE = {name: layout["act"].stop for name, layout in OBS_LAYOUT.items()}
 
@@ -104,7 +85,7 @@ _U_FINGERS = _U_THUMB + _THUMB_NOISE_JOINTS.size
 _U_SIZE = _U_FINGERS + _FINGER_FLEXION_JOINTS.size
 
 
-class BaodingEnv:
+class BaodingEnv(HandTaskEnv):
     """``num_envs`` Baoding-balls simulators stepped together (a ``BatchedEnv``).
 
     Args:
@@ -114,7 +95,9 @@ class BaodingEnv:
         seed: seed of the per-env random generators (see :meth:`seed`).
     """
 
+    reward_terms = REWARD_TERMS
     metric_names = ("solved_fraction", "effort")
+    params_type = BaodingParams
     has_conditions = True
     condition_names = CONDITION_NAMES
 
@@ -125,22 +108,10 @@ class BaodingEnv:
         config: BaodingEnvConfig | None = None,
         seed: int = 0,
     ) -> None:
-        self.config = config or BaodingEnvConfig()
-        cfg = self.config
+        cfg = config or BaodingEnvConfig()
         self.scene = scene_lib.compile_baoding(cfg.hand)
-        self.sim = MujocoBatch(self.scene.model, num_envs, cfg.physics_threads)
-        self.num_envs = n = int(num_envs)
-        self.action_size = NU
-        self.layout = OBS_LAYOUT[cfg.observation]
-        self.observation_size = OBS_SIZE[cfg.observation]
-        self.max_episode_steps = cfg.episode_steps
-        self.frame_skip = cfg.frame_skip
-        self.dt = cfg.frame_skip * self.scene.model.opt.timestep
-        self._proprio = cfg.observation == "proprio"
-        self._pending = self._check_params(params)
-        self.params: list[BaodingParams] = [self._pending] * n
-
-        model = self.scene.model
+        self._setup(num_envs, params, cfg, seed, self.scene.model, OBS_LAYOUT[cfg.observation])
+        n = self.num_envs
         # Per-episode draws.
         self.condition = np.zeros(n, dtype=np.int64)
         self.theta0 = np.zeros(n)
@@ -149,98 +120,17 @@ class BaodingEnv:
         self.y_radius = np.zeros(n)
         self.drop_threshold = np.zeros(n)
         self.success_radius = np.zeros(n)
-        self.weights = np.zeros((n, 5))  # pos_dist_1, pos_dist_2, alive, solved, act_reg
         self.period = np.zeros(n)
         # Ball physics currently in each model: radius, mass, friction (3), per ball.
         self.ball_physics = np.tile(self._nominal_ball(), (n, 2, 1))
-        # Episode progress.
-        self.counter = np.zeros(n, dtype=np.int64)
-        self.episode_return = np.zeros(n)
-        self.solved_steps = np.zeros(n)
-        self.effort_sum = np.zeros(n)
-        self.ep_unstable = np.zeros(n)
-        self.terms = np.zeros((n, 5))  # the last step's reward terms, in REWARD_TERMS order
-        # Envs start "not running": call reset() first (stepping them before is a no-op).
-        self.done = np.ones(n, dtype=bool)
-        self.terminated = np.zeros(n, dtype=bool)
-        self.truncated = np.zeros(n, dtype=bool)
-        # Post-step buffers filled by the physics workers.
-        self.qpos = np.zeros((n, model.nq))
-        self.qvel = np.zeros((n, model.nv))
-        self.act = np.zeros((n, model.na))
+        # Post-step buffers filled by the physics workers (besides qpos, qvel, act, muscle).
         self.target_local = np.zeros((n, 2, 3))  # this step's targets in the trapezium frame
         self.trap_pos = np.zeros((n, 3))  # post-step pose of the targets' frame
         self.trap_mat = np.zeros((n, 9))
-        self.muscle = np.zeros((n, 3, NU)) if self._proprio else None
-        self.obs = np.zeros((n, self.observation_size), dtype=np.float32)
-        self._ctrl = np.zeros((n, NU))
         self._b_qpos = [slice(a, a + 3) for a in self.scene.ball_qpos]
         self._b_qvel = [slice(a, a + 3) for a in self.scene.ball_qvel]
-        self.seed(seed)
-
-    # ----------------------------------------------------------------------------- protocol
-
-    def seed(self, seed: int) -> None:
-        """Re-seed: env ``i`` draws from ``SeedSequence(seed).spawn(N)[i]``."""
-        self.rngs = spawn_generators(seed, self.num_envs)
-
-    def set_params(self, params: BaodingParams) -> None:
-        """Use ``params`` from each env's next :meth:`reset` on (never mid-episode)."""
-        self._pending = self._check_params(params)
-
-    def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
-        """Start new episodes where ``mask`` is true (all if ``None``); return ``[N, obs]``."""
-        idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
-        for i in idx:
-            self._reset_one(int(i))
-        if idx.size:
-            self._write_obs(idx)
-        return self.obs.copy()
-
-    def step(self, action: np.ndarray) -> StepResult:
-        """Advance every running env by one control step (``frame_skip`` physics substeps)."""
-        n = self.num_envs
-        action = np.asarray(action, dtype=np.float64).reshape(n, NU)
-        muscle_ctrl(action, self.config.action_mapping, out=self._ctrl)
-        idx = np.flatnonzero(~self.done)
-        reward = np.zeros(n, dtype=np.float32)
-        if idx.size:
-            # This step's targets: counter before the increment.
-            self._place_targets(idx, self.counter[idx])
-            unstable_all = self.sim.step(
-                self._ctrl, self.frame_skip, idx, self._gather, check_finite=False
-            )
-            self.counter[idx] += 1
-            reward[idx] = self._advance(idx, unstable_all[idx])
-        episode = {
-            EPISODE_RETURN: self.episode_return.copy(),
-            EPISODE_LENGTH: self.counter.astype(np.float64),
-            UNSTABLE: self.ep_unstable.copy(),
-            "solved_fraction": self.solved_steps / self.max_episode_steps,
-            "effort": self.effort_sum / np.maximum(self.counter, 1),
-            CONDITION: self.condition.astype(np.float64),
-        }
-        return StepResult(
-            self.obs.copy(), reward, self.terminated.copy(), self.truncated.copy(), episode
-        )
-
-    def close(self) -> None:
-        """Stop the physics threads."""
-        self.sim.close()
 
     # --------------------------------------------------------------- RecordableEnv (optional)
-
-    def step_record(self) -> dict[str, np.ndarray]:
-        """The last step's hand state, muscle excitations/activations and reward terms."""
-        out = {
-            "qpos": self.qpos[:, :NJ].copy(),
-            "qvel": self.qvel[:, :NJ].copy(),
-            "ctrl": self._ctrl.copy(),
-            "muscle_act": self.act.copy(),
-        }
-        for k, name in enumerate(REWARD_TERMS):
-            out[f"reward/{name}"] = self.terms[:, k].copy()
-        return out
 
     def episode_record(self) -> dict[str, np.ndarray]:
         """The running episodes' draws: task, ellipse, period, start angle, ball physics."""
@@ -260,11 +150,13 @@ class BaodingEnv:
 
     # ---------------------------------------------------------------------------- internals
 
-    @staticmethod
-    def _check_params(params: BaodingParams) -> BaodingParams:
-        if not isinstance(params, BaodingParams):
-            raise TypeError(f"BaodingEnv params must be BaodingParams, got {type(params).__name__}")
-        return params
+    def _physics(self, idx: np.ndarray) -> np.ndarray:
+        # This step's targets: counter before the increment.
+        self._place_targets(idx, self.counter[idx])
+        return super()._physics(idx)
+
+    def _episode_stats(self) -> dict[str, np.ndarray]:
+        return {"effort": self._effort(), CONDITION: self.condition.astype(np.float64)}
 
     @staticmethod
     def _nominal_ball() -> np.ndarray:
@@ -272,20 +164,18 @@ class BaodingEnv:
             [scene_lib.NOMINAL_BALL_RADIUS, scene_lib.NOMINAL_BALL_MASS, *NOMINAL_BALL_FRICTION]
         )
 
-    def _reset_one(self, i: int) -> None:
-        p = self._pending
-        self.params[i] = p
+    def _reset_one(self, i: int, p: BaodingParams) -> None:
         # One draw of all uniforms in a fixed layout (see _U_*), whatever the params: the stream
         # never depends on branches, and one generator call is far cheaper than thirty.
         u = self.rngs[i].random(_U_SIZE)
         code = min(int(3.0 * u[_U_TASK]), 2) if p.task == "random" else _TASK_CODE[p.task]
         rsi = u[_U_RSI] < p.rsi_probability
         overlap = u[_U_OVERLAP] < p.overlap_probability
-        x_r = _scale(u[_U_XR], p.x_radius)
-        y_r = _scale(u[_U_YR], p.y_radius)
-        period = _scale(u[_U_PERIOD], period_range(p.period))
-        mass = [_scale(u[_U_MASS + b], p.ball_mass) for b in range(2)]
-        radius = [_scale(u[_U_RADIUS + b], p.ball_radius) for b in range(2)]
+        x_r = objects.scale(u[_U_XR], p.x_radius)
+        y_r = objects.scale(u[_U_YR], p.y_radius)
+        period = objects.scale(u[_U_PERIOD], period_range(p.period))
+        mass = [objects.scale(u[_U_MASS + b], p.ball_mass) for b in range(2)]
+        radius = [objects.scale(u[_U_RADIUS + b], p.ball_radius) for b in range(2)]
         delta = np.asarray(p.ball_friction_delta)
         fric_u = 2.0 * u[_U_FRICTION : _U_FRICTION + 6].reshape(2, 3) - 1.0
         friction = NOMINAL_BALL_FRICTION + delta * fric_u
@@ -333,14 +223,6 @@ class BaodingEnv:
         mujoco.mj_kinematics(m, d)
         if rsi:
             self._balls_on_targets(i, m, d)
-
-        self.counter[i] = 0
-        self.episode_return[i] = 0.0
-        self.solved_steps[i] = 0.0
-        self.effort_sum[i] = 0.0
-        self.ep_unstable[i] = 0.0
-        self.terms[i] = 0.0
-        self.done[i] = self.terminated[i] = self.truncated[i] = False
         self._gather(i, m, d, kinematics=False)
 
     def _balls_on_targets(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -373,15 +255,7 @@ class BaodingEnv:
         """Post-physics (worker thread): refresh positions and copy what the obs needs."""
         if self._proprio:
             # Muscle length/velocity/force at the post-step state (mj_step's are one substep old).
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)
-            mujoco.mj_tendon(m, d)
-            mujoco.mj_transmission(m, d)
-            mujoco.mj_fwdVelocity(m, d)
-            mujoco.mj_fwdActuation(m, d)
-            self.muscle[i, 0] = d.actuator_length
-            self.muscle[i, 1] = d.actuator_velocity
-            self.muscle[i, 2] = d.actuator_force
+            objects.read_muscles(m, d, self.muscle[i])
         elif kinematics:
             mujoco.mj_kinematics(m, d)
         self.qpos[i] = d.qpos
@@ -416,31 +290,12 @@ class BaodingEnv:
             fallen = fallen | unstable
             solved &= ~unstable
         terms = np.stack([-d1, -d2, ~fallen, solved, -act_norm], axis=1)
-        reward = np.einsum("ij,ij->i", self.weights[sel], terms)
-        self.terms[sel] = terms
-        self.episode_return[sel] += reward
-        self.solved_steps[sel] += solved
-        self.effort_sum[sel] += act_norm
-        terminated = fallen | unstable
-        truncated = (self.counter[sel] >= self.max_episode_steps) & ~terminated
-        self.terminated[sel] = terminated
-        self.truncated[sel] = truncated
-        self.done[sel] = terminated | truncated
-        self.ep_unstable[sel] = unstable
+        reward = self._finish_step(sel, terms, solved, act_norm, fallen, unstable)
 
         # Observations; an unstable env keeps its previous (finite) one.
-        if unstable.any():
-            good: slice | np.ndarray = ~unstable
-            rows: slice | np.ndarray = np.arange(self.num_envs)[sel][good]
-        else:
-            good, rows = slice(None), sel
+        good, rows = self._stable_rows(sel, unstable)
         lay, obs = self.layout, self.obs
-        if self._proprio:
-            obs[rows, lay["muscle_length"]] = self.muscle[rows, 0]
-            obs[rows, lay["muscle_velocity"]] = self.muscle[rows, 1]
-            obs[rows, lay["muscle_force"]] = self.muscle[rows, 2]
-        else:
-            obs[rows, lay["hand_qpos"]] = self.qpos[rows, :NJ]
+        self._write_hand(rows, "hand_qpos", None)
         obs[rows, lay["ball1_pos"]] = ball1[good]
         obs[rows, lay["ball1_vel_dt"]] = self.qvel[rows, self._b_qvel[0]] * self.dt
         obs[rows, lay["ball2_pos"]] = ball2[good]
@@ -452,23 +307,18 @@ class BaodingEnv:
         obs[rows, lay["act"]] = act[good]
         return reward
 
-    def _targets_world(self, sel: slice | np.ndarray) -> np.ndarray:
+    def _targets_world(self, sel: Rows) -> np.ndarray:
         """``[n, 2, 3]`` world target positions from the gathered trapezium poses."""
         rot = self.trap_mat[sel].reshape(-1, 3, 3)
         return self.trap_pos[sel, None, :] + np.einsum("nkj,nij->nki", self.target_local[sel], rot)
 
-    def _write_obs(self, idx: np.ndarray) -> None:
+    def _reset_obs(self, idx: np.ndarray) -> None:
         """Observation rows of envs ``idx`` from the gathered state (used at reset)."""
         lay, obs = self.layout, self.obs
         ball1 = self.qpos[idx, self._b_qpos[0]]
         ball2 = self.qpos[idx, self._b_qpos[1]]
         targets = self._targets_world(idx)
-        if self._proprio:
-            obs[idx, lay["muscle_length"]] = self.muscle[idx, 0]
-            obs[idx, lay["muscle_velocity"]] = self.muscle[idx, 1]
-            obs[idx, lay["muscle_force"]] = self.muscle[idx, 2]
-        else:
-            obs[idx, lay["hand_qpos"]] = self.qpos[idx, :NJ]
+        self._write_hand(idx, "hand_qpos", None)
         obs[idx, lay["ball1_pos"]] = ball1
         obs[idx, lay["ball1_vel_dt"]] = self.qvel[idx, self._b_qvel[0]] * self.dt
         obs[idx, lay["ball2_pos"]] = ball2
@@ -478,12 +328,6 @@ class BaodingEnv:
         obs[idx, lay["target1_err"]] = targets[:, 0] - ball1
         obs[idx, lay["target2_err"]] = targets[:, 1] - ball2
         obs[idx, lay["act"]] = self.act[idx]
-
-
-def _scale(u: float, bounds: tuple[float, float]) -> float:
-    """``U(lo, hi)`` from a ``U(0, 1)`` draw ``u``; exact (and ``inf``-safe) when ``lo == hi``."""
-    lo, hi = bounds
-    return lo if lo == hi else lo + (hi - lo) * float(u)
 
 
 def make_env(

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from curriculum_rl_tasks.myohand import COLLISION_MODES, LEGACY_SKIN_SOLIMP, HandOptions
+from curriculum_rl_tasks.hand_env import HandEnvConfig
 
 Range = tuple[float, float]
 
@@ -115,63 +115,19 @@ def period_range(period: float | Range) -> Range:
 
 
 @dataclass(frozen=True)
-class BaodingEnvConfig:
-    """Run-wide options of the Baoding env (not changed by curriculum stages)."""
+class BaodingEnvConfig(HandEnvConfig):
+    """Run-wide options of the Baoding env (not changed by curriculum stages; see
+    :class:`~curriculum_rl_tasks.hand_env.HandEnvConfig`).
 
-    # "joints" (the 86-dim MyoSuite layout) or "proprio" (muscle length/velocity/force, 180-dim).
-    observation: str = "joints"
-    # "sigmoid" (MyoSuite: 1/(1+exp(-5(a-0.5)))) or "linear" ((a+1)/2) muscle excitation map.
-    action_mapping: str = "sigmoid"
-    # Threads stepping the physics of the batch (mj_step releases the GIL).
-    physics_threads: int = 1
+    ``observation``: "joints" is the 86-dim MyoSuite layout, "proprio" (muscle
+    length/velocity/force in place of the joint angles) 180-dim. The hand build defaults to
+    MyoSuite's legacy hand physics on myo-sim's model.
+    """
+
     # Physics substeps per control step (0.0025 s each: 40 Hz control).
     frame_skip: int = 10
     # Control steps per episode (truncation).
     episode_steps: int = 200
-    # The hand build (see curriculum_rl_tasks.myohand.HandOptions; defaults: MyoSuite's legacy
-    # hand physics on myo-sim's model). Inertia floor (kg m^2) of every body, None = myo-sim's.
-    hand_inertia_floor: float | None = 1e-4
-    # "legacy" (MyoSuite's skin set, self-collision), "myosim" (as built) or "palm" (palm skins).
-    hand_collision: str = "legacy"
-    # solimp of the hand's collision geoms; None keeps myo-sim's.
-    hand_skin_solimp: tuple[float, ...] | None = LEGACY_SKIN_SOLIMP
-    # Restore the legacy lunate mass (~14.2 g of pruned wrap geometry).
-    hand_lunate_phantom_mass: bool = True
-    # Place the forearm where MyoSuite's legacy hand is (palm tilt, absolute heights).
-    hand_legacy_placement: bool = True
-    # Legacy radius inertia instead of myo-sim's 1e-3 floor.
-    hand_legacy_radius_inertia: bool = True
-    # Legacy thumb-CMC ranges and little-finger DIP axis.
-    hand_legacy_kinematics: bool = True
-
-    def __post_init__(self) -> None:
-        if isinstance(self.hand_skin_solimp, list):  # from YAML / OmegaConf
-            object.__setattr__(self, "hand_skin_solimp", tuple(self.hand_skin_solimp))
-        if self.hand_collision not in COLLISION_MODES:
-            raise ValueError(
-                f"hand_collision must be one of {COLLISION_MODES}, got {self.hand_collision!r}"
-            )
-        if self.observation not in ("joints", "proprio"):
-            raise ValueError(f"observation must be 'joints' or 'proprio', got {self.observation!r}")
-        if self.action_mapping not in ("sigmoid", "linear"):
-            raise ValueError(
-                f"action_mapping must be 'sigmoid' or 'linear', got {self.action_mapping!r}"
-            )
-        if self.physics_threads < 1 or self.frame_skip < 1 or self.episode_steps < 1:
-            raise ValueError("physics_threads, frame_skip and episode_steps must be >= 1")
-
-    @property
-    def hand(self) -> HandOptions:
-        """The :class:`HandOptions` these fields describe."""
-        return HandOptions(
-            inertia_floor=self.hand_inertia_floor,
-            collision=self.hand_collision,
-            skin_solimp=self.hand_skin_solimp,  # type: ignore[arg-type]
-            lunate_phantom_mass=self.hand_lunate_phantom_mass,
-            legacy_placement=self.hand_legacy_placement,
-            legacy_radius_inertia=self.hand_legacy_radius_inertia,
-            legacy_kinematics=self.hand_legacy_kinematics,
-        )
 
 
 # Table 1 of the paper (Phase I: the CCW task, nominal physics, targets starting on the balls).

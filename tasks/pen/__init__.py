@@ -13,9 +13,8 @@ gymnasium ids ``curriculum_rl/Pen-v0`` (the paper's task) and ``curriculum_rl/Pe
 
 from __future__ import annotations
 
-from typing import Any
-
 from curriculum_rl.envs.gym_adapter import register_gym_ids
+from curriculum_rl_tasks import lazy_exports
 
 # gymnasium.make("curriculum_rl/Pen-v0") after importing this package (id -> variant).
 GYM_IDS = {
@@ -36,11 +35,4 @@ _EXPORTS = {
 
 __all__ = sorted([*_EXPORTS, "GYM_IDS"])
 
-
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        import importlib
-
-        module = importlib.import_module(f"{__name__}.{_EXPORTS[name]}")
-        return getattr(module, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _EXPORTS)

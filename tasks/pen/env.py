@@ -39,22 +39,13 @@ statistics again.
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 
-from curriculum_rl_tasks import myohand, objects
-from curriculum_rl_tasks.object_env import (
-    PROPRIO_HEAD,
-    Evaluation,
-    ObjectTaskEnv,
-    Rows,
-    obs_layout,
-)
+from curriculum_rl_tasks import objects
+from curriculum_rl_tasks.hand_env import NJ, NU, PROPRIO_HEAD, Rows, obs_layout
+from curriculum_rl_tasks.object_env import Evaluation, ObjectTaskEnv
 from curriculum_rl_tasks.pen import model as scene_lib
 from curriculum_rl_tasks.pen.params import PAPER, REWARD_TERMS, PenEnvConfig, PenParams
-
-NU = myohand.NUM_MUSCLES
-NJ = myohand.NUM_JOINTS
 
 _TAIL = (
     ("obj_pos", 3), ("obj_vel_dt", 6), ("obj_rot", 3), ("obj_des_rot", 3), ("obj_err_pos", 3),
@@ -121,8 +112,8 @@ class PenEnv(ObjectTaskEnv):
     # --------------------------------------------------------------- RecordableEnv (optional)
 
     def step_record(self) -> dict[str, np.ndarray]:
-        """The last step's hand state, excitations/activations, pen pose and reward terms."""
-        out = self._step_record_common()
+        """The last step's hand state, excitations/activations, reward terms and pen pose."""
+        out = super().step_record()
         q = self.qpos[:, self._obj_q]
         out["object_pos"] = self._frame.pose(q)[0]
         out["object_axis"] = self._frame.axis(q)
@@ -159,20 +150,10 @@ class PenEnv(ObjectTaskEnv):
         d.qpos[:NJ] = objects.start_qpos()
         d.mocap_quat[self.scene.target_mocap] = objects.mat_to_quat(goal_mat)
         self.start_lift[i] = 0.0
-        if rsi:
-            frame = self._frame
-            rot = objects.slerp(goal_mat, frame.rot, distance)
-            d.qpos[self._obj_q] = frame.joints_for(frame.pos, rot)
-            mujoco.mj_kinematics(m, d)
-            clearance = min(scene_lib.RSI_CLEARANCE, self.scene.start_gap)
-            self.start_lift[i] = objects.lift_clear_of_hand(
-                m,
-                d,
-                self.scene.qpos_adr,
-                frame,
-                self.scene.geoms,
-                self.scene.hand_geoms,
-                clearance,
+        if rsi:  # turned partway back from the goal, at the start position
+            rot = objects.slerp(goal_mat, self._frame.rot, distance)
+            self.start_lift[i] = self._place_rsi_start(
+                m, d, self._frame.pos, rot, scene_lib.RSI_CLEARANCE
             )
 
     def _evaluate(self, sel: Rows) -> Evaluation:
@@ -186,8 +167,7 @@ class PenEnv(ObjectTaskEnv):
         cos = np.einsum("ij,ij->i", axis, goal_axis)
         dropped = pos_dist > self.drop_threshold[sel]
         solved = (cos > self.solved_cosine[sel]) & ~dropped
-        act = self.act[sel]
-        act_norm = np.sqrt(np.einsum("ij,ij->i", act, act)) / NU
+        act_norm = self._act_norm(sel)
         terms = np.empty((pos_dist.size, len(REWARD_TERMS)))
         terms[:, _T["pos_align"]] = -pos_dist
         terms[:, _T["rot_align"]] = cos

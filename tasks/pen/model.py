@@ -126,13 +126,9 @@ def build_pen_spec(
     """
     spec = myohand.build_hand_spec(hand)
     spec.option.timestep = TIMESTEP
-    pen_pos, target_pos = np.array(LEGACY_PEN_POS), np.array(LEGACY_TARGET_POS)
-    if not hand.legacy_placement:
-        rot, shift = myohand.legacy_world_transform(
-            myohand.compile_spec(spec), objects.start_qpos()
-        )
-        moved = rot @ pen_pos + shift
-        target_pos, pen_pos = target_pos + moved - pen_pos, moved
+    pen_pos, target_pos = objects.place_with_hand(
+        spec, hand, np.array(LEGACY_PEN_POS), np.array(LEGACY_TARGET_POS)
+    )
 
     eps = spec.worldbody.add_site()
     eps.name = "eps_ball"
@@ -163,14 +159,9 @@ def compile_pen(
 ) -> PenScene:
     """Compile the scene once per build (cached; copy ``model`` before editing)."""
     model = myohand.compile_spec(build_pen_spec(hand, hinge_armature))
-    data = mujoco.MjData(model)
     body = model.body(PEN_BODY).id
     target = model.body(TARGET_BODY).id
-    geoms = objects.collision_geoms_of(model, {body})
-    hand_geoms = objects.collision_geoms_of(model, set(range(1, model.nbody)) - {body, target})
-    data.qpos[: myohand.NUM_JOINTS] = objects.start_qpos()
-    mujoco.mj_kinematics(model, data)
-    start_gap = objects.min_distance(model, data, geoms, hand_geoms, reach=0.05)
+    geoms, hand_geoms, start_gap = objects.contact_geoms(model, body, target)
     jnt = model.body_jntadr[body]
     return PenScene(
         model=model,
@@ -182,5 +173,5 @@ def compile_pen(
         target_body=target,
         target_mocap=int(model.body_mocapid[target]),
         hand_geoms=hand_geoms,
-        start_gap=float(start_gap),
+        start_gap=start_gap,
     )

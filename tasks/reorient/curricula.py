@@ -1,15 +1,10 @@
 """Die-reorientation curricula: SDS (the default), a rotation-range-only ablation, and none.
 
-The generic SDS shape lives in the core (:func:`curriculum_rl.sds_shape`); :class:`ReorientKnobs`
-says what its words mean here. The "trajectory" is the rotation from the die's default start to
-the goal orientation:
+The SDS words mean what :mod:`curriculum_rl_tasks.object_curricula` says for an object turned to
+a goal; here the "trajectory" is the rotation from the die's default start to the goal
+orientation (all three Euler angles in ``goal_rot = (-v, v)``, rad), and :class:`ReorientKnobs`
+adds the two randomisations:
 
-* phase -- where along that rotation the die starts: random phases are RSI starts a U(0, 1)
-  fraction of the way from the goal back to the default pose; the fixed start is the default
-  pose (the task itself);
-* hold -- start on the goal (RSI distance 0) and keep it there: the die sits still at goal
-  orientations, i.e. intermediate orientations between the default pose and the task's range;
-* speed -- how far the goal turns: the Euler-angle range ``goal_rot = (-v, v)`` (rad);
 * target randomisation -- the goal position range (m, per axis; the paper's task has none);
 * physics randomisation -- the fraction of MyoSuite P2's die size, mass and friction ranges.
 
@@ -26,8 +21,10 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from curriculum_rl import PromotionDefaults, Stage, sds_shape, single_stage
-from curriculum_rl.curriculum.criteria import Never
+from curriculum_rl import Stage, single_stage
+from curriculum_rl_tasks import object_curricula
+from curriculum_rl_tasks.object_curricula import METRIC as METRIC
+from curriculum_rl_tasks.object_curricula import ObjectKnobs
 from curriculum_rl_tasks.reorient.params import (
     MYOSUITE_P2,
     NOMINAL_MASS,
@@ -36,13 +33,12 @@ from curriculum_rl_tasks.reorient.params import (
 )
 
 PI = math.pi
-METRIC = "eval/solved_fraction"
 # The rotation ranges (rad) the default SDS trains before the paper's +-pi/4.
 SDS_RANGES = (PI / 8, PI / 4)
 
 
 @dataclasses.dataclass(frozen=True)
-class ReorientKnobs:
+class ReorientKnobs(ObjectKnobs):
     """The die task's meaning of the SDS words (see the module docstring).
 
     Attributes:
@@ -50,20 +46,7 @@ class ReorientKnobs:
         target: the final task (its weights are replaced by those of the stage before it).
     """
 
-    rsi_probability: float = 1.0
     target: ReorientParams = PAPER
-
-    def hold(self, p: ReorientParams) -> ReorientParams:
-        return dataclasses.replace(p, rsi_distance=(0.0, 0.0))
-
-    def speed(self, p: ReorientParams, value: Any) -> ReorientParams:
-        v = float(value)
-        return dataclasses.replace(p, goal_rot=(-v, v))
-
-    def random_phase(self, p: ReorientParams, enabled: bool) -> ReorientParams:
-        if not enabled:
-            return dataclasses.replace(p, rsi_probability=0.0)
-        return dataclasses.replace(p, rsi_probability=self.rsi_probability, rsi_distance=(0.0, 1.0))
 
     def randomise_targets(self, p: ReorientParams, level: Any) -> ReorientParams:
         v = float(level)
@@ -83,22 +66,6 @@ class ReorientKnobs:
             friction_delta=tuple(level * d for d in full.friction_delta),
         )
 
-    def final(self, p: ReorientParams) -> ReorientParams:
-        keep = {
-            f.name: getattr(p, f.name)
-            for f in dataclasses.fields(p)
-            if f.name.startswith("weight_")
-        }
-        return dataclasses.replace(self.target, **keep)
-
-
-def _promotion(
-    threshold: float, window: int, min_frames: int, max_frames: int
-) -> PromotionDefaults:
-    return PromotionDefaults(
-        METRIC, float(threshold), int(window), int(min_frames), int(max_frames)
-    )
-
 
 def sds(
     rotation_ranges: Sequence[float] = SDS_RANGES,
@@ -109,29 +76,12 @@ def sds(
     max_frames: int = 3_000_000,
     rsi_probability: float = 1.0,
 ) -> list[Stage]:
-    """Static-to-dynamic stabilisation for the die.
-
-    Args:
-        rotation_ranges: goal-rotation ranges (rad) trained from random phases after the hold.
-        fixed_start_ranges: ranges trained from the default start before the final task
-            (default: all of ``rotation_ranges`` but the last, which the final task repeats).
-        threshold: promotion threshold on the mean eval solved fraction.
-        window: evaluations averaged for promotion.
-        min_frames: frames every stage trains at least.
-        max_frames: a stage is promoted after this many frames whatever its score.
-        rsi_probability: P(RSI start) in the random-phase stages (the rest start at default).
-    """
-    ranges = [float(v) for v in rotation_ranges]
-    fixed = ranges[:-1] if fixed_start_ranges is None else [float(v) for v in fixed_start_ranges]
-    stages = sds_shape(
-        ReorientKnobs(rsi_probability=rsi_probability),
-        PAPER,
-        _promotion(threshold, window, min_frames, max_frames),
-        random_phase_speeds=ranges,
-        fixed_start_speeds=fixed,
+    """Static-to-dynamic stabilisation for the die (arguments: :func:`object_curricula.sds`;
+    ``rsi_probability``: P(RSI start) in the random-phase stages, the rest start at default)."""
+    knobs = ReorientKnobs(rsi_probability=rsi_probability)
+    return object_curricula.sds(
+        knobs, rotation_ranges, fixed_start_ranges, threshold, window, min_frames, max_frames
     )
-    stages[-1].criterion = Never()  # the final task trains to the run's frame budget
-    return stages
 
 
 def range_only(
@@ -142,16 +92,9 @@ def range_only(
     max_frames: int = 3_000_000,
 ) -> list[Stage]:
     """Ablation: growing goal-rotation ranges from the default start, no hold and no RSI."""
-    stages = sds_shape(
-        ReorientKnobs(),
-        PAPER,
-        _promotion(threshold, window, min_frames, max_frames),
-        random_phase_speeds=[],
-        fixed_start_speeds=[float(v) for v in rotation_ranges],
-        include_hold=False,
+    return object_curricula.range_only(
+        ReorientKnobs(), rotation_ranges, threshold, window, min_frames, max_frames
     )
-    stages[-1].criterion = Never()
-    return stages
 
 
 def none() -> list[Stage]:

@@ -45,14 +45,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from curriculum_rl_tasks import myohand, objects
-from curriculum_rl_tasks.object_env import (
-    PROPRIO_HEAD,
-    Evaluation,
-    ObjectTaskEnv,
-    Rows,
-    obs_layout,
-)
+from curriculum_rl_tasks import objects
+from curriculum_rl_tasks.hand_env import NJ, NU, PROPRIO_HEAD, Rows, obs_layout
+from curriculum_rl_tasks.object_env import Evaluation, ObjectTaskEnv
 from curriculum_rl_tasks.reorient import model as scene_lib
 from curriculum_rl_tasks.reorient.params import (
     NOMINAL_FRICTION,
@@ -61,9 +56,6 @@ from curriculum_rl_tasks.reorient.params import (
     ReorientEnvConfig,
     ReorientParams,
 )
-
-NU = myohand.NUM_MUSCLES
-NJ = myohand.NUM_JOINTS
 
 _TAIL = (
     ("obj_pos", 3), ("goal_pos", 3), ("pos_err", 3), ("obj_rot", 3), ("goal_rot", 3),
@@ -137,7 +129,7 @@ class ReorientEnv(ObjectTaskEnv):
     def step_record(self) -> dict[str, np.ndarray]:
         """The last step's hand state, excitations/activations, die pose and reward terms."""
         pos, rot = self._frame.pose(self.qpos[:, self._obj_q])
-        out = self._step_record_common()
+        out = super().step_record()
         out["object_pos"] = pos
         out["object_rot"] = objects.mat_to_euler(rot)
         return out
@@ -199,12 +191,7 @@ class ReorientEnv(ObjectTaskEnv):
         on_goal = self.goal_pos[i] - self._offset
         pos = on_goal + distance * (frame.pos - on_goal)
         rot = objects.slerp(self.goal_mat[i], frame.rot, distance)
-        d.qpos[self._obj_q] = frame.joints_for(pos, rot)
-        mujoco.mj_kinematics(m, d)
-        clearance = min(scene_lib.RSI_CLEARANCE, self.scene.start_gap)
-        self.start_lift[i] = objects.lift_clear_of_hand(
-            m, d, self.scene.qpos_adr, frame, self.scene.geoms, self.scene.hand_geoms, clearance
-        )
+        self.start_lift[i] = self._place_rsi_start(m, d, pos, rot, scene_lib.RSI_CLEARANCE)
 
     def _evaluate(self, sel: Rows) -> Evaluation:
         q = self.qpos[sel, self._obj_q]
@@ -218,8 +205,7 @@ class ReorientEnv(ObjectTaskEnv):
         pos_th = self.pos_threshold[sel]
         dropped = pos_dist > self.drop_threshold[sel]
         solved = (pos_dist < pos_th) & (rot_dist < self.rot_threshold[sel]) & ~dropped
-        act = self.act[sel]
-        act_norm = np.sqrt(np.einsum("ij,ij->i", act, act)) / NU
+        act_norm = self._act_norm(sel)
         terms = np.empty((pos_dist.size, len(REWARD_TERMS)))
         terms[:, _T["pos_dist"]] = -pos_dist
         terms[:, _T["rot_dist"]] = -rot_dist

@@ -146,13 +146,9 @@ def build_die_spec(
     """
     spec = myohand.build_hand_spec(hand)
     spec.option.timestep = TIMESTEP
-    die_pos, target_pos = np.array(LEGACY_DIE_POS), np.array(LEGACY_TARGET_POS)
-    if not hand.legacy_placement:
-        rot, shift = myohand.legacy_world_transform(
-            myohand.compile_spec(spec), objects.start_qpos()
-        )
-        moved = rot @ die_pos + shift
-        target_pos, die_pos = target_pos + moved - die_pos, moved
+    die_pos, target_pos = objects.place_with_hand(
+        spec, hand, np.array(LEGACY_DIE_POS), np.array(LEGACY_TARGET_POS)
+    )
 
     die = spec.worldbody.add_body()
     die.name = DIE_BODY
@@ -220,15 +216,10 @@ def compile_die(
 ) -> DieScene:
     """Compile the scene once per build (cached; copy ``model`` before editing)."""
     model = myohand.compile_spec(build_die_spec(hand, hinge_armature))
-    data = mujoco.MjData(model)
     body = model.body(DIE_BODY).id
     target = model.body(TARGET_BODY).id
-    geoms = objects.collision_geoms_of(model, {body})
-    hand_geoms = objects.collision_geoms_of(model, set(range(1, model.nbody)) - {body, target})
-    data.qpos[: myohand.NUM_JOINTS] = objects.start_qpos()
-    mujoco.mj_kinematics(model, data)
-    start_gap = objects.min_distance(model, data, geoms, hand_geoms, reach=0.05)
-    mujoco.mj_resetData(model, data)
+    geoms, hand_geoms, start_gap = objects.contact_geoms(model, body, target)
+    data = mujoco.MjData(model)  # at qpos0, for the bodies' centres of mass
     mujoco.mj_kinematics(model, data)
     jnt = model.body_jntadr[body]
     return DieScene(
@@ -243,7 +234,7 @@ def compile_die(
         target_geom=model.geom("target_die").id,
         goal_offset=model.body_pos[target] - model.body_pos[body],
         hand_geoms=hand_geoms,
-        start_gap=float(start_gap),
+        start_gap=start_gap,
         hinge_armature=float(hinge_armature),
         inertia_floor=hand.inertia_floor or 0.0,
         mass_floor=0.001 if hand.inertia_floor is not None else 0.0,

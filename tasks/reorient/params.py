@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from curriculum_rl_tasks.myohand import COLLISION_MODES, LEGACY_SKIN_SOLIMP, HandOptions
+from curriculum_rl_tasks.object_env import ObjectEnvConfig, ObjectParams
 
 Range = tuple[float, float]
 
@@ -29,7 +29,7 @@ REWARD_TERMS = (
 
 
 @dataclass(frozen=True)
-class ReorientParams:
+class ReorientParams(ObjectParams):
     """One curriculum stage's task parameters (applied at each env's next episode start).
 
     Defaults are :data:`PAPER`, the Lattice repository's ``CustomMyoChallengeDieReorientP2``
@@ -75,15 +75,11 @@ class ReorientParams:
     # penalty = -1 when dropped (MyoSuite's).
     weight_penalty: float = 0.0
 
+    # The reward terms of `weights` (a class attribute, not a field).
+    reward_terms = REWARD_TERMS
+
     def __post_init__(self) -> None:
-        for name in ("goal_pos", "goal_rot", "mass", "rsi_distance"):
-            r = getattr(self, name)
-            if len(r) != 2 or not r[0] <= r[1]:
-                raise ValueError(f"{name} must be a (min, max) range with min <= max: {r!r}")
-        if not 0.0 <= self.rsi_probability <= 1.0:
-            raise ValueError(f"rsi_probability must be in [0, 1], got {self.rsi_probability}")
-        if not 0.0 <= self.rsi_distance[0] <= self.rsi_distance[1] <= 1.0:
-            raise ValueError(f"rsi_distance must lie in [0, 1], got {self.rsi_distance!r}")
+        self._check_ranges_and_rsi(("goal_pos", "goal_rot", "mass", "rsi_distance"))
         if self.mass[0] <= 0.0:
             raise ValueError(f"mass must be positive, got {self.mass!r}")
         if not 0.0 <= self.size_change < 0.0235:
@@ -98,80 +94,21 @@ class ReorientParams:
         if min(self.pos_threshold, self.rot_threshold, self.drop_threshold) <= 0.0:
             raise ValueError("pos_threshold, rot_threshold and drop_threshold must be > 0")
 
-    @property
-    def weights(self) -> tuple[float, ...]:
-        """The reward weights in :data:`REWARD_TERMS` order."""
-        return tuple(getattr(self, f"weight_{t}") for t in REWARD_TERMS)
-
 
 @dataclass(frozen=True)
-class ReorientEnvConfig:
-    """Run-wide options of the die env (not changed by curriculum stages)."""
+class ReorientEnvConfig(ObjectEnvConfig):
+    """Run-wide options of the die env (not changed by curriculum stages; see
+    :class:`~curriculum_rl_tasks.object_env.ObjectEnvConfig`).
 
-    # "joints" (MyoSuite's 102-dim layout) or "proprio" (the hand's joint angles and velocities
-    # replaced by muscle length/velocity/force, 174-dim).
-    observation: str = "joints"
-    # "sigmoid" (MyoSuite: 1/(1+exp(-5(a-0.5)))) or "linear" ((a+1)/2) muscle excitation map.
-    action_mapping: str = "sigmoid"
-    # Threads stepping the physics of the batch (mj_step releases the GIL).
-    physics_threads: int = 1
+    ``observation``: "joints" is MyoSuite's 102-dim layout, "proprio" (the hand's joint angles
+    and velocities replaced by muscle length/velocity/force) 174-dim. The hand build defaults to
+    MyoSuite's legacy hand, which myohand_die.xml uses (the die follows the hand either way).
+    """
+
     # Physics substeps per control step (0.002 s each: 100 Hz control, MyoSuite's and Lattice's).
     frame_skip: int = 5
     # Control steps per episode (truncation).
     episode_steps: int = 150
-    # Armature (kg m^2) of the object's three hinges (MyoSuite: 0). They are Euler angles: at
-    # gimbal lock their mass matrix is singular, the outer angles' rates blow up (1e6 rad/s) and
-    # the physics can go unstable; 1e-6 (1% of the smallest object inertia, 1e-4) keeps it
-    # regular. The object's dynamics change by about that 1%.
-    object_hinge_armature: float = 1e-6
-    # The hand build (curriculum_rl_tasks.myohand.HandOptions; defaults: MyoSuite's legacy hand,
-    # which myohand_die.xml uses). Inertia floor (kg m^2) of every body, None = myo-sim's.
-    hand_inertia_floor: float | None = 1e-4
-    # "legacy" (MyoSuite's skin set, self-collision), "myosim" (as built) or "palm" (palm skins).
-    hand_collision: str = "legacy"
-    # solimp of the hand's collision geoms; None keeps myo-sim's.
-    hand_skin_solimp: tuple[float, ...] | None = LEGACY_SKIN_SOLIMP
-    # Restore the legacy lunate mass (~14.2 g of pruned wrap geometry).
-    hand_lunate_phantom_mass: bool = True
-    # Place the forearm where MyoSuite's legacy hand is (the die follows the hand either way).
-    hand_legacy_placement: bool = True
-    # Legacy radius inertia instead of myo-sim's 1e-3 floor.
-    hand_legacy_radius_inertia: bool = True
-    # Legacy thumb-CMC ranges and little-finger DIP axis.
-    hand_legacy_kinematics: bool = True
-
-    def __post_init__(self) -> None:
-        if isinstance(self.hand_skin_solimp, list):  # from YAML / OmegaConf
-            object.__setattr__(self, "hand_skin_solimp", tuple(self.hand_skin_solimp))
-        if self.hand_collision not in COLLISION_MODES:
-            raise ValueError(
-                f"hand_collision must be one of {COLLISION_MODES}, got {self.hand_collision!r}"
-            )
-        if self.observation not in ("joints", "proprio"):
-            raise ValueError(f"observation must be 'joints' or 'proprio', got {self.observation!r}")
-        if self.action_mapping not in ("sigmoid", "linear"):
-            raise ValueError(
-                f"action_mapping must be 'sigmoid' or 'linear', got {self.action_mapping!r}"
-            )
-        if self.physics_threads < 1 or self.frame_skip < 1 or self.episode_steps < 1:
-            raise ValueError("physics_threads, frame_skip and episode_steps must be >= 1")
-        if self.object_hinge_armature < 0.0:
-            raise ValueError(
-                f"object_hinge_armature must be >= 0, got {self.object_hinge_armature}"
-            )
-
-    @property
-    def hand(self) -> HandOptions:
-        """The :class:`HandOptions` these fields describe."""
-        return HandOptions(
-            inertia_floor=self.hand_inertia_floor,
-            collision=self.hand_collision,
-            skin_solimp=self.hand_skin_solimp,  # type: ignore[arg-type]
-            lunate_phantom_mass=self.hand_lunate_phantom_mass,
-            legacy_placement=self.hand_legacy_placement,
-            legacy_radius_inertia=self.hand_legacy_radius_inertia,
-            legacy_kinematics=self.hand_legacy_kinematics,
-        )
 
 
 # The paper's Reorient task (Lattice's CustomMyoChallengeDieReorientP2, main_reorient.py).

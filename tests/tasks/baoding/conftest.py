@@ -6,36 +6,18 @@ import dataclasses
 import math
 
 import numpy as np
-import pytest
 
 from curriculum_rl_tasks.baoding.env import OBS_LAYOUT, BaodingEnv
 from curriculum_rl_tasks.baoding.model import TARGET_CENTER
 from curriculum_rl_tasks.baoding.params import PHASE_1, BaodingEnvConfig
+from tests.tasks.helpers import env_fixture
 
 J = OBS_LAYOUT["joints"]
 # Never-dropping balls, for checks that need whole episodes.
 NO_DROP = dataclasses.replace(PHASE_1, drop_threshold=-1e9)
 
-
-@pytest.fixture
-def make_env():
-    """``make_env(n, params, seed=0, **config)``; closes the envs after the test."""
-    envs = []
-
-    def make(n: int = 2, params=PHASE_1, seed: int = 0, **config) -> BaodingEnv:  # noqa: ANN001
-        env = BaodingEnv(n, params, BaodingEnvConfig(**config), seed=seed)
-        envs.append(env)
-        return env
-
-    yield make
-    for env in envs:
-        env.close()
-
-
-def random_actions(n: int, seed: int = 0):  # noqa: ANN201
-    rng = np.random.default_rng(seed)
-    while True:
-        yield rng.uniform(-1.0, 1.0, (n, 39))
+# ``make_env(n, params, seed=0, **config)``; closes the envs after the test.
+make_env = env_fixture(BaodingEnv, BaodingEnvConfig, PHASE_1)
 
 
 def target_local(env: BaodingEnv, obs: np.ndarray, i: int) -> np.ndarray:

@@ -10,30 +10,37 @@ import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import CONDITION, BatchedEnv, episode_keys
+from curriculum_rl.envs.batched import CONDITION, episode_keys
 from curriculum_rl_tasks import myohand
 from curriculum_rl_tasks.baoding import model as bm
 from curriculum_rl_tasks.baoding.env import OBS_LAYOUT
 from curriculum_rl_tasks.baoding.params import CCW, CW, HOLD, PHASE_1, PHASE_2, START_ANGLE
+from tests.tasks.helpers import (
+    check_action_mappings,
+    check_done_envs_stay_frozen,
+    check_instability_ends_only_that_episode,
+    check_muscle_state,
+    check_seeding_beyond_the_contract,
+    random_actions,
+)
 
-from .conftest import NO_DROP, J, random_actions, target_angle, target_local, wrap
+from .conftest import NO_DROP, J, target_angle, target_local, wrap
 
 DT = 0.025
 
 
 def test_protocol(make_env) -> None:
+    # BatchedEnv membership, observation shape/dtype and reward shape: test_contract.py.
     env = make_env(3)
-    assert isinstance(env, BatchedEnv)
     assert (env.observation_size, env.action_size, env.max_episode_steps) == (86, 39, 200)
     assert env.dt == pytest.approx(DT)
     assert episode_keys(env) == (
         "episode_return", "episode_length", "unstable", "solved_fraction", "effort", CONDITION
     )  # fmt: skip
-    obs = env.reset()
-    assert obs.shape == (3, 86) and obs.dtype == np.float32
+    env.reset()
     result = env.step(np.zeros((3, 39)))
     assert set(result.episode) == set(episode_keys(env))
-    assert result.reward.shape == (3,) and result.reward.dtype == np.float32
+    assert result.reward.dtype == np.float32
 
 
 def test_reset_state(make_env) -> None:
@@ -102,29 +109,14 @@ def test_proprio_variant(make_env) -> None:
     for _ in range(3):
         obs = env.step(next(actions)).observation
     assert obs.shape == (2, 180)
-    d = copy.copy(env.sim.datas[1])
-    mujoco.mj_forward(env.sim.models[1], d)  # the exact post-step muscle state
-    o = obs[1].astype(np.float64)
-    assert o[layout["muscle_length"]] == pytest.approx(d.actuator_length, rel=1e-6, abs=1e-7)
-    assert o[layout["muscle_velocity"]] == pytest.approx(d.actuator_velocity, rel=1e-5, abs=1e-6)
-    assert o[layout["muscle_force"]] == pytest.approx(d.actuator_force, rel=1e-5, abs=1e-4)
+    check_muscle_state(env, obs, 1)
     joints = OBS_LAYOUT["joints"]
     for key in ("ball1_pos", "target2_err", "act"):
         assert layout[key].stop - layout[key].start == joints[key].stop - joints[key].start
 
 
 def test_action_mappings(make_env) -> None:
-    a = np.linspace(-1.0, 1.0, 39)[None].repeat(2, 0)
-    a[1, :3] = (-5.0, 5.0, 0.5)  # out of range: clipped
-    for mapping, want in (
-        ("sigmoid", 1.0 / (1.0 + np.exp(-5.0 * (np.clip(a, -1, 1) - 0.5)))),
-        ("linear", (np.clip(a, -1, 1) + 1.0) / 2.0),
-    ):
-        env = make_env(2, action_mapping=mapping)
-        env.reset()
-        env.step(a)
-        for i in range(2):
-            assert env.sim.datas[i].ctrl == pytest.approx(want[i], rel=1e-12)
+    want = check_action_mappings(make_env)["linear"]
     assert want[1, :3] == pytest.approx([0.0, 1.0, 0.75])  # linear: clipped, then (a + 1) / 2
 
 
@@ -297,42 +289,13 @@ def test_early_drop_counts_remaining_steps_unsolved(make_env) -> None:
 
 
 def test_done_envs_stay_frozen(make_env) -> None:
-    env = make_env(2, dataclasses.replace(PHASE_1, drop_threshold=10.0))  # drops at once
-    env.reset()
-    first = env.step(np.zeros((2, 39)))
-    assert first.terminated.all() and first.episode["episode_length"] == pytest.approx([1, 1])
-    again = env.step(np.ones((2, 39)))
-    assert np.array_equal(again.observation, first.observation)
-    assert not again.reward.any() and again.terminated.all()
-    assert again.episode["episode_length"] == pytest.approx([1, 1])
-    env.reset(np.array([True, False]))
-    third = env.step(np.zeros((2, 39)))
-    assert third.episode["episode_length"] == pytest.approx([1, 1])  # env 0 restarted
-    assert np.array_equal(third.observation[1], first.observation[1])
+    check_done_envs_stay_frozen(make_env(2, dataclasses.replace(PHASE_1, drop_threshold=10.0)))
 
 
 def test_seeding_is_deterministic(make_env) -> None:
+    # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
     params = dataclasses.replace(PHASE_2, rsi_probability=0.5, finger_noise=0.5)
-
-    def rollout(env) -> np.ndarray:  # noqa: ANN001
-        out = [env.reset()]
-        actions = random_actions(env.num_envs, seed=7)
-        for _ in range(25):
-            r = env.step(next(actions))
-            out.append(r.observation)
-            done = r.terminated | r.truncated
-            if done.any():
-                out.append(env.reset(done))
-        return np.stack(out)
-
-    a = rollout(make_env(4, params, seed=3))
-    b = rollout(make_env(4, params, seed=3, physics_threads=2))
-    c = rollout(make_env(4, params, seed=4))
-    assert np.array_equal(a, b)
-    assert not np.array_equal(a, c)
-    reseeded = make_env(4, params, seed=99)
-    reseeded.seed(3)
-    assert np.array_equal(rollout(reseeded), a)
+    check_seeding_beyond_the_contract(make_env, params, 4)
 
 
 def test_set_params_applies_at_next_reset_only(make_env) -> None:
@@ -393,20 +356,7 @@ def test_domain_randomisation_is_consistent(make_env) -> None:
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:
-    env = make_env(2)
-    env.reset()
-    before = env.step(np.zeros((2, 39))).observation
-    env.sim.datas[0].qvel[0] = np.nan  # blow up env 0
-    r = env.step(np.zeros((2, 39)))
-    assert r.terminated.tolist() == [True, False]
-    assert r.episode["unstable"].tolist() == [1.0, 0.0]
-    assert np.isfinite(r.observation).all()
-    assert np.array_equal(r.observation[0], before[0])  # the last good observation
-    assert r.reward[0] == 0.0
-    # A fresh episode is fine again.
-    env.reset(np.array([True, False]))
-    r = env.step(np.zeros((2, 39)))
-    assert not r.terminated[0] and r.episode["unstable"][0] == 0.0
+    check_instability_ends_only_that_episode(make_env)
 
 
 def test_recordable_env(make_env) -> None:

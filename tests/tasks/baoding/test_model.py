@@ -12,6 +12,7 @@ import pytest
 from curriculum_rl_tasks import myohand
 from curriculum_rl_tasks.baoding import model as bm
 from curriculum_rl_tasks.baoding.params import START_ANGLE
+from tests.tasks.helpers import float_fields
 
 
 @pytest.fixture(scope="module")
@@ -132,15 +133,6 @@ def test_palm_only_collision_mode() -> None:
     assert names == set(myohand.PALM_SKIN_GEOMS)
 
 
-def _float_fields(m: mujoco.MjModel) -> dict[str, np.ndarray]:
-    out = {}
-    for name in dir(m):
-        value = getattr(m, name, None)
-        if isinstance(value, np.ndarray) and value.dtype.kind == "f":
-            out[name] = value
-    return out
-
-
 def test_randomised_ball_matches_a_fresh_compile(scene: bm.BaodingScene) -> None:
     values = [(0.019, 0.21, (0.9, 0.0045, 9e-5)), (0.024, 0.031, (1.15, 0.0058, 1.1e-4))]
     changed = copy.deepcopy(scene.model)
@@ -153,7 +145,7 @@ def test_randomised_ball_matches_a_fresh_compile(scene: bm.BaodingScene) -> None
         geom.mass = mass
         geom.friction = list(friction)
     fresh = myohand.compile_spec(spec)
-    got, want = _float_fields(changed), _float_fields(fresh)
+    got, want = float_fields(changed), float_fields(fresh)
     assert got.keys() == want.keys()
     bad = [k for k in got if not np.allclose(got[k], want[k], rtol=1e-9, atol=1e-12)]
     assert bad == []
@@ -162,5 +154,5 @@ def test_randomised_ball_matches_a_fresh_compile(scene: bm.BaodingScene) -> None
     # And back to nominal restores the original model exactly.
     for ball in range(2):
         bm.set_ball_physics(changed, scene, ball, 0.022, 0.043, (1.0, 0.005, 1e-4))
-    orig = _float_fields(scene.model)
-    assert [k for k, v in _float_fields(changed).items() if not np.allclose(v, orig[k])] == []
+    orig = float_fields(scene.model)
+    assert [k for k, v in float_fields(changed).items() if not np.allclose(v, orig[k])] == []

@@ -1,4 +1,7 @@
-"""The hand-pose plugin: curricula, variants, configs, gymnasium ids and the task contract."""
+"""The hand-pose plugin: curricula, variants, configs and gymnasium ids.
+
+The task contract runs in tests/tasks/test_contract.py (over every registered task).
+"""
 
 from __future__ import annotations
 
@@ -13,16 +16,10 @@ from curriculum_rl.curriculum.criteria import AnyOf, Never
 from curriculum_rl_tasks.hand_pose import curricula
 from curriculum_rl_tasks.hand_pose.params import ASL_HIGH, ASL_LOW, MYOSUITE, PAPER
 from curriculum_rl_tasks.hand_pose.plugin import PLUGIN
-from tests.helpers import add_test_plugin, compose
-from tests.tasks import test_contract as contract
+from tests.helpers import compose
+from tests.tasks.helpers import plugin_fixture
 
-ENTRY = "curriculum_rl_tasks.hand_pose.plugin:PLUGIN"
-
-
-@pytest.fixture
-def registered(monkeypatch):
-    add_test_plugin(monkeypatch, "hand_pose", ENTRY)
-    return "hand_pose"
+registered = plugin_fixture("hand_pose")
 
 
 def test_plugin_declaration() -> None:
@@ -102,13 +99,6 @@ def test_gymnasium_ids(registered) -> None:
         obs, reward, terminated, truncated, info = env.step(np.zeros(39, np.float32))
         assert np.isfinite(obs).all() and np.isfinite(reward)
         env.close()
-
-
-def test_task_contract(registered) -> None:
-    """The core's contract test (run over every installed task) passes for this one."""
-    contract.test_make_reset_step_shapes_and_finite_values(registered)
-    contract.test_seeding_is_deterministic(registered)
-    contract.test_every_curriculum_stage_params_build_an_env(registered)
 
 
 def test_hydra_configs(registered) -> None:

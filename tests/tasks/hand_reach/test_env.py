@@ -9,13 +9,19 @@ import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import BatchedEnv, RecordableEnv, episode_keys
+from curriculum_rl.envs.batched import RecordableEnv, episode_keys
 from curriculum_rl.envs.mujoco_batch import muscle_ctrl
 from curriculum_rl_tasks import myohand
 from curriculum_rl_tasks.hand_reach.env import BOX_HIGH, BOX_LOW, OBS_LAYOUT
 from curriculum_rl_tasks.hand_reach.params import MYOSUITE
+from tests.tasks.helpers import (
+    check_instability_ends_only_that_episode,
+    check_muscle_state,
+    check_seeding_beyond_the_contract,
+    random_actions,
+)
 
-from .conftest import J, random_actions
+from .conftest import J
 
 DT = 0.02
 # Never-failing targets, for checks that need whole episodes.
@@ -30,15 +36,15 @@ def _tips(env, i: int) -> np.ndarray:  # noqa: ANN001
 
 
 def test_protocol(make_env) -> None:
+    # BatchedEnv membership, observation shape/dtype and reward shape: test_contract.py.
     env = make_env(3)
-    assert isinstance(env, BatchedEnv) and isinstance(env, RecordableEnv)
+    assert isinstance(env, RecordableEnv)
     assert (env.observation_size, env.action_size, env.max_episode_steps) == (115, 39, 100)
     assert env.dt == pytest.approx(DT)
     assert episode_keys(env) == (
         "episode_return", "episode_length", "unstable", "solved_fraction", "reach_error", "effort"
     )  # fmt: skip
-    obs = env.reset()
-    assert obs.shape == (3, 115) and obs.dtype == np.float32
+    env.reset()
     result = env.step(np.zeros((3, 39)))
     assert set(result.episode) == set(episode_keys(env))
 
@@ -81,13 +87,8 @@ def test_proprio_variant(make_env) -> None:
     actions = random_actions(2)
     for _ in range(3):
         obs = env.step(next(actions)).observation
-    d = copy.copy(env.sim.datas[0])
-    mujoco.mj_forward(env.sim.models[0], d)
-    o = obs[0].astype(np.float64)
-    assert o[layout["muscle_length"]] == pytest.approx(d.actuator_length, rel=1e-6, abs=1e-7)
-    assert o[layout["muscle_velocity"]] == pytest.approx(d.actuator_velocity, rel=1e-5, abs=1e-6)
-    assert o[layout["muscle_force"]] == pytest.approx(d.actuator_force, rel=1e-5, abs=1e-4)
-    assert o[layout["tip_pos"]] == pytest.approx(_tips(env, 0), abs=2e-6)
+    check_muscle_state(env, obs, 0)
+    assert obs[0, layout["tip_pos"]] == pytest.approx(_tips(env, 0), abs=2e-6)
 
 
 def test_stepping_is_plain_mj_step(make_env) -> None:
@@ -205,27 +206,8 @@ def test_solved_fraction_counts_the_full_horizon(make_env) -> None:
 
 
 def test_seeding_is_deterministic(make_env) -> None:
-    params = dataclasses.replace(MYOSUITE, target_region=0.5)
-
-    def rollout(env) -> np.ndarray:  # noqa: ANN001
-        out = [env.reset()]
-        actions = random_actions(env.num_envs, seed=7)
-        for _ in range(25):
-            r = env.step(next(actions))
-            out.append(r.observation)
-            done = r.terminated | r.truncated
-            if done.any():
-                out.append(env.reset(done))
-        return np.stack(out)
-
-    a = rollout(make_env(4, params, seed=3))
-    b = rollout(make_env(4, params, seed=3, physics_threads=2))
-    c = rollout(make_env(4, params, seed=4))
-    assert np.array_equal(a, b)
-    assert not np.array_equal(a, c)
-    reseeded = make_env(4, params, seed=99)
-    reseeded.seed(3)
-    assert np.array_equal(rollout(reseeded), a)
+    # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
+    check_seeding_beyond_the_contract(make_env, dataclasses.replace(MYOSUITE, target_region=0.5), 4)
 
 
 def test_set_params_applies_at_next_reset_only(make_env) -> None:
@@ -241,15 +223,7 @@ def test_set_params_applies_at_next_reset_only(make_env) -> None:
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:
-    env = make_env(2)
-    env.reset()
-    before = env.step(np.zeros((2, 39))).observation
-    env.sim.datas[0].qvel[0] = np.nan
-    r = env.step(np.zeros((2, 39)))
-    assert r.terminated.tolist() == [True, False]
-    assert r.episode["unstable"].tolist() == [1.0, 0.0]
-    assert np.isfinite(r.observation).all() and np.array_equal(r.observation[0], before[0])
-    assert r.reward[0] == 0.0
+    check_instability_ends_only_that_episode(make_env)
 
 
 def test_recording_hooks(make_env) -> None:

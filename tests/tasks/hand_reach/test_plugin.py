@@ -1,10 +1,12 @@
-"""The hand-reach plugin: curricula, variants, configs, gymnasium id and the task contract."""
+"""The hand-reach plugin: curricula, variants, configs and the gymnasium id.
+
+The task contract runs in tests/tasks/test_contract.py (over every registered task).
+"""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-import pytest
 
 from curriculum_rl.build import build_curriculum, resolve_env_config
 from curriculum_rl.curriculum.criteria import AnyOf, Never
@@ -12,16 +14,10 @@ from curriculum_rl_tasks.hand_reach import curricula
 from curriculum_rl_tasks.hand_reach.env import BOX_HIGH, BOX_LOW
 from curriculum_rl_tasks.hand_reach.params import MYOSUITE
 from curriculum_rl_tasks.hand_reach.plugin import PLUGIN
-from tests.helpers import add_test_plugin, compose
-from tests.tasks import test_contract as contract
+from tests.helpers import compose
+from tests.tasks.helpers import plugin_fixture
 
-ENTRY = "curriculum_rl_tasks.hand_reach.plugin:PLUGIN"
-
-
-@pytest.fixture
-def registered(monkeypatch):
-    add_test_plugin(monkeypatch, "hand_reach", ENTRY)
-    return "hand_reach"
+registered = plugin_fixture("hand_reach")
 
 
 def test_plugin_declaration() -> None:
@@ -68,13 +64,6 @@ def test_gymnasium_id(registered) -> None:
     obs, reward, terminated, truncated, info = env.step(np.zeros(39, np.float32))
     assert np.isfinite(obs).all() and np.isfinite(reward)
     env.close()
-
-
-def test_task_contract(registered) -> None:
-    """The core's contract test (run over every installed task) passes for this one."""
-    contract.test_make_reset_step_shapes_and_finite_values(registered)
-    contract.test_seeding_is_deterministic(registered)
-    contract.test_every_curriculum_stage_params_build_an_env(registered)
 
 
 def test_hydra_configs(registered) -> None:

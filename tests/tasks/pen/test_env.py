@@ -9,28 +9,36 @@ import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import BatchedEnv, RecordableEnv, episode_keys
+from curriculum_rl.envs.batched import RecordableEnv, episode_keys
 from curriculum_rl_tasks import objects
 from curriculum_rl_tasks.pen import model as pm
 from curriculum_rl_tasks.pen.env import OBS_LAYOUT
 from curriculum_rl_tasks.pen.params import MYOSUITE, PAPER, REWARD_TERMS
+from tests.tasks.helpers import (
+    check_action_mappings,
+    check_done_envs_stay_frozen,
+    check_instability_ends_only_that_episode,
+    check_muscle_state,
+    check_seeding_beyond_the_contract,
+    random_actions,
+)
 
-from .conftest import HOLD, NO_DROP, J, random_actions
+from .conftest import HOLD, NO_DROP, J
 
 DT = 0.01
 
 
 def test_protocol(make_env) -> None:
+    # BatchedEnv membership, observation shape/dtype and reward shape: test_contract.py.
     env = make_env(3)
-    assert isinstance(env, BatchedEnv) and isinstance(env, RecordableEnv)
+    assert isinstance(env, RecordableEnv)
     assert (env.observation_size, env.action_size, env.max_episode_steps) == (83, 39, 100)
     assert env.dt == pytest.approx(DT) and env.frame_skip == 5
     assert episode_keys(env) == (
         "episode_return", "episode_length", "unstable", "solved_fraction", "success", "effort",
         "final_pos_dist", "final_rot_cos",
     )  # fmt: skip
-    obs = env.reset()
-    assert obs.shape == (3, 83) and obs.dtype == np.float32
+    env.reset()
     result = env.step(np.zeros((3, 39)))
     assert set(result.episode) == set(episode_keys(env))
 
@@ -98,23 +106,12 @@ def test_proprio_variant(make_env) -> None:
     actions = random_actions(2)
     for _ in range(3):
         obs = env.step(next(actions)).observation
-    d = copy.copy(env.sim.datas[0])
-    mujoco.mj_forward(env.sim.models[0], d)
-    o = obs[0].astype(np.float64)
-    assert o[layout["muscle_length"]] == pytest.approx(d.actuator_length, rel=1e-6, abs=1e-7)
-    assert o[layout["muscle_force"]] == pytest.approx(d.actuator_force, rel=1e-5, abs=1e-4)
-    assert o[layout["obj_pos"]] == pytest.approx(d.xpos[env.scene.body], abs=1e-6)
+    d = check_muscle_state(env, obs, 0)
+    assert obs[0, layout["obj_pos"]] == pytest.approx(d.xpos[env.scene.body], abs=1e-6)
 
 
 def test_action_mapping_is_baodings(make_env) -> None:
-    a = np.linspace(-1.0, 1.0, 39)[None].repeat(2, 0)
-    a[1, :3] = (-5.0, 5.0, 0.5)
-    env = make_env(2)
-    env.reset()
-    env.step(a)
-    want = 1.0 / (1.0 + np.exp(-5.0 * (np.clip(a, -1, 1) - 0.5)))
-    for i in range(2):
-        assert env.sim.datas[i].ctrl == pytest.approx(want[i], rel=1e-12)
+    check_action_mappings(make_env, ("sigmoid",))
 
 
 @pytest.mark.parametrize("goal_rot", [(-1.0, 1.0), (-0.25, 0.5), (0.3, 0.3)])
@@ -232,36 +229,13 @@ def test_hold_metrics(make_env) -> None:
 
 
 def test_done_envs_stay_frozen(make_env) -> None:
-    env = make_env(2, dataclasses.replace(PAPER, drop_threshold=1e-7))  # drops at once
-    env.reset()
-    first = env.step(np.zeros((2, 39)))
-    assert first.terminated.all()
-    again = env.step(np.ones((2, 39)))
-    assert np.array_equal(again.observation, first.observation)
-    assert not again.reward.any() and again.episode["episode_length"] == pytest.approx([1, 1])
+    # drop_threshold 1e-7: both pens drop at once.
+    check_done_envs_stay_frozen(make_env(2, dataclasses.replace(PAPER, drop_threshold=1e-7)))
 
 
 def test_seeding_is_deterministic(make_env) -> None:
-    params = dataclasses.replace(PAPER, rsi_probability=0.5)
-
-    def rollout(env) -> np.ndarray:  # noqa: ANN001
-        out = [env.reset()]
-        actions = random_actions(env.num_envs, seed=7)
-        for _ in range(25):
-            r = env.step(next(actions))
-            out.append(r.observation)
-            done = r.terminated | r.truncated
-            if done.any():
-                out.append(env.reset(done))
-        return np.stack(out)
-
-    a = rollout(make_env(3, params, seed=3))
-    b = rollout(make_env(3, params, seed=3, physics_threads=2))
-    c = rollout(make_env(3, params, seed=4))
-    assert np.array_equal(a, b) and not np.array_equal(a, c)
-    reseeded = make_env(3, params, seed=99)
-    reseeded.seed(3)
-    assert np.array_equal(rollout(reseeded), a)
+    # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
+    check_seeding_beyond_the_contract(make_env, dataclasses.replace(PAPER, rsi_probability=0.5), 3)
 
 
 def test_set_params_applies_at_next_reset_only(make_env) -> None:
@@ -295,14 +269,7 @@ def test_gimbal_lock_stays_regular(make_env) -> None:
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:
-    env = make_env(2)
-    env.reset()
-    before = env.step(np.zeros((2, 39))).observation
-    env.sim.datas[1].qvel[3] = np.inf
-    r = env.step(np.zeros((2, 39)))
-    assert r.terminated.tolist() == [False, True]
-    assert r.episode["unstable"].tolist() == [0.0, 1.0]
-    assert np.isfinite(r.observation).all() and np.array_equal(r.observation[1], before[1])
+    check_instability_ends_only_that_episode(make_env, i=1, dof=3, value=np.inf)
 
 
 def test_recordable_env(make_env) -> None:

@@ -10,6 +10,7 @@ import pytest
 
 from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.pen import model as pm
+from tests.tasks.helpers import offset_in_trapezium
 
 
 @pytest.fixture(scope="module")
@@ -65,13 +66,8 @@ def test_goal_pen_never_collides(scene: pm.PenScene) -> None:
 
 def test_pen_follows_a_hand_not_placed_like_the_legacy_one(scene: pm.PenScene) -> None:
     moved = pm.compile_pen(myohand.HandOptions(legacy_placement=False))
-    rel = []
+    rel = [offset_in_trapezium(sc) for sc in (scene, moved)]
     for sc in (scene, moved):
-        d = mujoco.MjData(sc.model)
-        d.qpos[:23] = objects.start_qpos()
-        mujoco.mj_kinematics(sc.model, d)
-        trap = sc.model.body("trapezium_r").id
-        rel.append(d.xmat[trap].reshape(3, 3).T @ (sc.frame.pos - d.xpos[trap]))
         assert sc.model.site_pos[sc.model.site("eps_ball").id] == pytest.approx(sc.frame.pos)
     assert np.linalg.norm(moved.frame.pos - scene.frame.pos) > 0.03
     assert rel[1] == pytest.approx(rel[0], abs=1e-6)

@@ -9,10 +9,9 @@ changes. MyoSuite's ``myoHandPenTwirlRandom-v0`` gives 20.9 steps (mujoco 4.0.1)
 
 from __future__ import annotations
 
-import numpy as np
-
 from curriculum_rl_tasks.pen.env import PenEnv
 from curriculum_rl_tasks.pen.params import MYOSUITE, PenEnvConfig
+from tests.tasks.helpers import mean_random_episode_length
 
 MYOSUITE_MEAN_LENGTH = 20.9
 # Measured with this file's seeds (mujoco 3.17, myo-sim 0.2.4); sd of one episode ~2.6 steps,
@@ -21,22 +20,8 @@ PINNED_MEAN_LENGTH = 20.68
 TOLERANCE = 0.5
 
 
-def mean_random_episode_length(episodes: int = 240, num_envs: int = 16) -> float:
-    env = PenEnv(num_envs, MYOSUITE, PenEnvConfig(episode_steps=50), seed=0)
-    rng = np.random.default_rng(1234)
-    lengths: list[float] = []
-    env.reset()
-    while len(lengths) < episodes:
-        result = env.step(rng.uniform(-1.0, 1.0, (num_envs, 39)))
-        done = result.terminated | result.truncated
-        if done.any():
-            lengths.extend(result.episode["episode_length"][done].tolist())
-            env.reset(done)
-    env.close()
-    return float(np.mean(lengths[:episodes]))
-
-
 def test_random_action_episode_length_is_pinned() -> None:
-    mean = mean_random_episode_length()
+    env = PenEnv(16, MYOSUITE, PenEnvConfig(episode_steps=50), seed=0)
+    mean = mean_random_episode_length(env, episodes=240)
     assert abs(mean - PINNED_MEAN_LENGTH) < TOLERANCE, mean
     assert abs(mean - MYOSUITE_MEAN_LENGTH) < 1.0, mean

@@ -1,4 +1,7 @@
-"""The pen plugin: curricula, variants, configs, gymnasium ids and the task contract."""
+"""The pen plugin: curricula, variants, configs and gymnasium ids.
+
+The task contract runs in tests/tasks/test_contract.py (over every registered task).
+"""
 
 from __future__ import annotations
 
@@ -11,16 +14,10 @@ from curriculum_rl.curriculum.criteria import AnyOf, Never
 from curriculum_rl_tasks.pen import GYM_IDS, curricula
 from curriculum_rl_tasks.pen.params import MYOSUITE, PAPER
 from curriculum_rl_tasks.pen.plugin import PLUGIN
-from tests.helpers import add_test_plugin, compose
-from tests.tasks import test_contract as contract
+from tests.helpers import compose
+from tests.tasks.helpers import plugin_fixture
 
-ENTRY = "curriculum_rl_tasks.pen.plugin:PLUGIN"
-
-
-@pytest.fixture
-def registered(monkeypatch):
-    add_test_plugin(monkeypatch, "pen", ENTRY)
-    return "pen"
+registered = plugin_fixture("pen")
 
 
 def test_plugin_declaration() -> None:
@@ -102,13 +99,6 @@ def test_gymnasium_ids(registered) -> None:
     env = gym.make("curriculum_rl/Pen-v0")
     assert env.unwrapped.batched.max_episode_steps == 100
     env.close()
-
-
-def test_task_contract(registered) -> None:
-    """The core's contract test (run over every installed task) passes for this one."""
-    contract.test_make_reset_step_shapes_and_finite_values(registered)
-    contract.test_seeding_is_deterministic(registered)
-    contract.test_every_curriculum_stage_params_build_an_env(registered)
 
 
 def test_hydra_configs(registered) -> None:

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import BatchedEnv, RecordableEnv, episode_keys
+from curriculum_rl.envs.batched import RecordableEnv, episode_keys
 from curriculum_rl_tasks import objects
 from curriculum_rl_tasks.reorient import model as rm
 from curriculum_rl_tasks.reorient.env import OBS_LAYOUT
@@ -20,26 +20,34 @@ from curriculum_rl_tasks.reorient.params import (
     PAPER,
     REWARD_TERMS,
 )
+from tests.tasks.helpers import (
+    check_action_mappings,
+    check_done_envs_stay_frozen,
+    check_instability_ends_only_that_episode,
+    check_muscle_state,
+    check_seeding_beyond_the_contract,
+    random_actions,
+)
 
-from .conftest import HOLD, NO_DROP, J, random_actions
+from .conftest import HOLD, NO_DROP, J
 
 DT = 0.01
 
 
 def test_protocol(make_env) -> None:
+    # BatchedEnv membership, observation shape/dtype and reward shape: test_contract.py.
     env = make_env(3)
-    assert isinstance(env, BatchedEnv) and isinstance(env, RecordableEnv)
+    assert isinstance(env, RecordableEnv)
     assert (env.observation_size, env.action_size, env.max_episode_steps) == (102, 39, 150)
     assert env.dt == pytest.approx(DT) and env.frame_skip == 5
     assert episode_keys(env) == (
         "episode_return", "episode_length", "unstable", "solved_fraction", "success", "effort",
         "final_pos_dist", "final_rot_dist",
     )  # fmt: skip
-    obs = env.reset()
-    assert obs.shape == (3, 102) and obs.dtype == np.float32
+    env.reset()
     result = env.step(np.zeros((3, 39)))
     assert set(result.episode) == set(episode_keys(env))
-    assert result.reward.shape == (3,) and result.reward.dtype == np.float32
+    assert result.reward.dtype == np.float32
 
 
 def test_observation_layout_is_myosuites() -> None:
@@ -104,29 +112,14 @@ def test_proprio_variant(make_env) -> None:
     actions = random_actions(2)
     for _ in range(3):
         obs = env.step(next(actions)).observation
-    d = copy.copy(env.sim.datas[1])
-    mujoco.mj_forward(env.sim.models[1], d)
-    o = obs[1].astype(np.float64)
-    assert o[layout["muscle_length"]] == pytest.approx(d.actuator_length, rel=1e-6, abs=1e-7)
-    assert o[layout["muscle_velocity"]] == pytest.approx(d.actuator_velocity, rel=1e-5, abs=1e-6)
-    assert o[layout["muscle_force"]] == pytest.approx(d.actuator_force, rel=1e-5, abs=1e-4)
-    assert o[layout["obj_pos"]] == pytest.approx(
+    d = check_muscle_state(env, obs, 1)
+    assert obs[1, layout["obj_pos"]] == pytest.approx(
         d.site_xpos[env.sim.models[1].site("object_o").id], abs=1e-6
     )
 
 
 def test_action_mapping_is_baodings(make_env) -> None:
-    a = np.linspace(-1.0, 1.0, 39)[None].repeat(2, 0)
-    a[1, :3] = (-5.0, 5.0, 0.5)  # out of range: clipped
-    for mapping, want in (
-        ("sigmoid", 1.0 / (1.0 + np.exp(-5.0 * (np.clip(a, -1, 1) - 0.5)))),
-        ("linear", (np.clip(a, -1, 1) + 1.0) / 2.0),
-    ):
-        env = make_env(2, action_mapping=mapping)
-        env.reset()
-        env.step(a)
-        for i in range(2):
-            assert env.sim.datas[i].ctrl == pytest.approx(want[i], rel=1e-12)
+    check_action_mappings(make_env)
 
 
 @pytest.mark.parametrize("preset", [PAPER, MYOSUITE_P1, MYOSUITE_P2])
@@ -272,38 +265,14 @@ def test_solved_fraction_counts_dropped_steps_unsolved(make_env) -> None:
 
 
 def test_done_envs_stay_frozen(make_env) -> None:
-    env = make_env(2, dataclasses.replace(PAPER, drop_threshold=1e-6))  # drops at once
-    env.reset()
-    first = env.step(np.zeros((2, 39)))
-    assert first.terminated.all() and first.episode["episode_length"] == pytest.approx([1, 1])
-    again = env.step(np.ones((2, 39)))
-    assert np.array_equal(again.observation, first.observation)
-    assert not again.reward.any() and again.terminated.all()
-    assert again.episode["episode_length"] == pytest.approx([1, 1])
+    # drop_threshold 1e-6: both dice drop at once.
+    check_done_envs_stay_frozen(make_env(2, dataclasses.replace(PAPER, drop_threshold=1e-6)))
 
 
 def test_seeding_is_deterministic(make_env) -> None:
+    # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
     params = dataclasses.replace(MYOSUITE_P2, rsi_probability=0.5)
-
-    def rollout(env) -> np.ndarray:  # noqa: ANN001
-        out = [env.reset()]
-        actions = random_actions(env.num_envs, seed=7)
-        for _ in range(25):
-            r = env.step(next(actions))
-            out.append(r.observation)
-            done = r.terminated | r.truncated
-            if done.any():
-                out.append(env.reset(done))
-        return np.stack(out)
-
-    a = rollout(make_env(3, params, seed=3))
-    b = rollout(make_env(3, params, seed=3, physics_threads=2))
-    c = rollout(make_env(3, params, seed=4))
-    assert np.array_equal(a, b)
-    assert not np.array_equal(a, c)
-    reseeded = make_env(3, params, seed=99)
-    reseeded.seed(3)
-    assert np.array_equal(rollout(reseeded), a)
+    check_seeding_beyond_the_contract(make_env, params, 3)
 
 
 def test_set_params_applies_at_next_reset_only(make_env) -> None:
@@ -350,19 +319,7 @@ def test_die_randomisation_is_consistent(make_env) -> None:
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:
-    env = make_env(2)
-    env.reset()
-    before = env.step(np.zeros((2, 39))).observation
-    env.sim.datas[0].qvel[0] = np.nan  # blow up env 0
-    r = env.step(np.zeros((2, 39)))
-    assert r.terminated.tolist() == [True, False]
-    assert r.episode["unstable"].tolist() == [1.0, 0.0]
-    assert np.isfinite(r.observation).all()
-    assert np.array_equal(r.observation[0], before[0])  # the last good observation
-    assert r.reward[0] == 0.0
-    env.reset(np.array([True, False]))
-    r = env.step(np.zeros((2, 39)))
-    assert not r.terminated[0] and r.episode["unstable"][0] == 0.0
+    check_instability_ends_only_that_episode(make_env)
 
 
 def test_recordable_env(make_env) -> None:

@@ -10,6 +10,7 @@ import pytest
 
 from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.reorient import model as rm
+from tests.tasks.helpers import float_fields, offset_in_trapezium
 
 
 @pytest.fixture(scope="module")
@@ -70,15 +71,6 @@ def test_goal_mocap_and_start(scene: rm.DieScene) -> None:
     assert len(scene.hand_geoms) == 27
 
 
-def _float_fields(m: mujoco.MjModel) -> dict[str, np.ndarray]:
-    out = {}
-    for name in dir(m):
-        value = getattr(m, name, None)
-        if isinstance(value, np.ndarray) and value.dtype.kind == "f":
-            out[name] = value
-    return out
-
-
 def test_randomised_die_matches_a_fresh_compile(scene: rm.DieScene) -> None:
     for size, mass, friction in (
         (0.007, 0.25, (0.9, 0.0045, 9e-5)),
@@ -91,7 +83,7 @@ def test_randomised_die_matches_a_fresh_compile(scene: rm.DieScene) -> None:
             if geom.name.startswith("die_"):
                 geom.friction = list(friction)
         fresh = myohand.compile_spec(spec)
-        got, want = _float_fields(changed), _float_fields(fresh)
+        got, want = float_fields(changed), float_fields(fresh)
         assert got.keys() == want.keys()
         bad = [k for k in got if not np.allclose(got[k], want[k], rtol=1e-9, atol=1e-12)]
         assert bad == []
@@ -104,19 +96,14 @@ def test_randomised_die_matches_a_fresh_compile(scene: rm.DieScene) -> None:
     assert heavy.body_inertia[scene.body] == pytest.approx([6.48e-5 * 0.25 / 0.108] * 3)
     # And back to nominal restores the original model exactly.
     rm.set_die_physics(changed, scene, 0.0, 0.108, (1.0, 0.005, 1e-4))
-    orig = _float_fields(scene.model)
-    assert [k for k, v in _float_fields(changed).items() if not np.allclose(v, orig[k])] == []
+    orig = float_fields(scene.model)
+    assert [k for k, v in float_fields(changed).items() if not np.allclose(v, orig[k])] == []
 
 
 def test_die_follows_a_hand_not_placed_like_the_legacy_one(scene: rm.DieScene) -> None:
     moved = rm.compile_die(myohand.HandOptions(legacy_placement=False))
-    rel = []
+    rel = [offset_in_trapezium(sc) for sc in (scene, moved)]
     for sc in (scene, moved):
-        d = mujoco.MjData(sc.model)
-        d.qpos[:23] = objects.start_qpos()
-        mujoco.mj_kinematics(sc.model, d)
-        trap = sc.model.body("trapezium_r").id
-        rel.append(d.xmat[trap].reshape(3, 3).T @ (sc.frame.pos - d.xpos[trap]))
         assert sc.goal_offset == pytest.approx([-0.1, 0.0, 0.0])
     assert np.linalg.norm(moved.frame.pos - scene.frame.pos) > 0.03  # the hand moved...
     assert rel[1] == pytest.approx(rel[0], abs=1e-6)  # ...and the die with it (translated)

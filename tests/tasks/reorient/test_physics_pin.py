@@ -8,10 +8,9 @@ seeds) catches physics changes. MyoSuite's ``myoChallengeDieReorientP1-v0`` give
 
 from __future__ import annotations
 
-import numpy as np
-
 from curriculum_rl_tasks.reorient.env import ReorientEnv
 from curriculum_rl_tasks.reorient.params import MYOSUITE_P1
+from tests.tasks.helpers import mean_random_episode_length
 
 MYOSUITE_P1_MEAN_LENGTH = 31.0
 # Measured with this file's seeds (mujoco 3.17, myo-sim 0.2.4); sd of one episode ~6.4 steps,
@@ -20,22 +19,7 @@ PINNED_MEAN_LENGTH = 31.12
 TOLERANCE = 1.0
 
 
-def mean_random_episode_length(episodes: int = 240, num_envs: int = 16) -> float:
-    env = ReorientEnv(num_envs, MYOSUITE_P1, seed=0)
-    rng = np.random.default_rng(1234)
-    lengths: list[float] = []
-    env.reset()
-    while len(lengths) < episodes:
-        result = env.step(rng.uniform(-1.0, 1.0, (num_envs, 39)))
-        done = result.terminated | result.truncated
-        if done.any():
-            lengths.extend(result.episode["episode_length"][done].tolist())
-            env.reset(done)
-    env.close()
-    return float(np.mean(lengths[:episodes]))
-
-
 def test_random_action_episode_length_is_pinned() -> None:
-    mean = mean_random_episode_length()
+    mean = mean_random_episode_length(ReorientEnv(16, MYOSUITE_P1, seed=0), episodes=240)
     assert abs(mean - PINNED_MEAN_LENGTH) < TOLERANCE, mean
     assert abs(mean - MYOSUITE_P1_MEAN_LENGTH) < 1.5, mean

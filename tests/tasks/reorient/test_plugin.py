@@ -1,4 +1,7 @@
-"""The die plugin: curricula, variants, configs, gymnasium ids and the task contract."""
+"""The die plugin: curricula, variants, configs and gymnasium ids.
+
+The task contract runs in tests/tasks/test_contract.py (over every registered task).
+"""
 
 from __future__ import annotations
 
@@ -13,17 +16,12 @@ from curriculum_rl.curriculum.criteria import AnyOf, Never
 from curriculum_rl_tasks.reorient import GYM_IDS, curricula
 from curriculum_rl_tasks.reorient.params import MYOSUITE_P1, MYOSUITE_P2, PAPER
 from curriculum_rl_tasks.reorient.plugin import PLUGIN
-from tests.helpers import add_test_plugin, compose
-from tests.tasks import test_contract as contract
+from tests.helpers import compose
+from tests.tasks.helpers import plugin_fixture
 
-ENTRY = "curriculum_rl_tasks.reorient.plugin:PLUGIN"
 PI = math.pi
 
-
-@pytest.fixture
-def registered(monkeypatch):
-    add_test_plugin(monkeypatch, "reorient", ENTRY)
-    return "reorient"
+registered = plugin_fixture("reorient")
 
 
 def test_plugin_declaration() -> None:
@@ -124,13 +122,6 @@ def test_gymnasium_ids(registered) -> None:
         obs, reward, terminated, truncated, info = env.step(np.zeros(39, np.float32))
         assert np.isfinite(obs).all() and np.isfinite(reward)
         env.close()
-
-
-def test_task_contract(registered) -> None:
-    """The core's contract test (run over every installed task) passes for this one."""
-    contract.test_make_reset_step_shapes_and_finite_values(registered)
-    contract.test_seeding_is_deterministic(registered)
-    contract.test_every_curriculum_stage_params_build_an_env(registered)
 
 
 def test_hydra_configs(registered) -> None:

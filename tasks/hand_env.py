@@ -1,0 +1,385 @@
+"""What every batched MyoHand task env shares: its run-wide config and its ``BatchedEnv`` skeleton.
+
+:class:`HandEnvConfig` holds the run-wide options of all hand tasks -- observation variant,
+action map, physics threads, frame skip, episode length -- and the flat ``hand_*`` fields of the
+hand build (:class:`~curriculum_rl_tasks.myohand.HandOptions`, see :attr:`HandEnvConfig.hand`).
+Flat fields keep command-line overrides short (``task.env.hand_collision=palm``); each task
+subclasses it and redeclares the fields whose defaults differ.
+
+:class:`HandTaskEnv` implements the ``BatchedEnv`` protocol the way Baoding defined it for all
+hand tasks:
+
+* ``N`` simulators in a :class:`~curriculum_rl.envs.mujoco_batch.MujocoBatch`; env ``i`` draws
+  from ``SeedSequence(seed).spawn(N)[i]`` (:meth:`HandTaskEnv.seed`);
+* ``set_params`` applies at each env's next :meth:`~HandTaskEnv.reset`, never mid-episode; call
+  ``reset`` before the first step;
+* ``step`` maps actions to muscle excitations, advances every running env ``frame_skip``
+  substeps and hands the post-step state to the task's ``_advance``; an env whose episode ended
+  is not stepped again until it is reset (same observation, zero reward, same flags and
+  statistics);
+* reward ``sum_k w_k r_k``, per-env weights from the episode's params; an unstable step (MuJoCo
+  warning or non-finite state) earns nothing, ends the episode with ``terminated`` and
+  ``unstable = 1`` and keeps the last finite observation (:meth:`~HandTaskEnv._stable_rows`);
+* episode statistics ``episode_return``, ``episode_length``, ``unstable`` and
+  ``solved_fraction`` = solved steps / ``episode_steps`` (steps an early termination cuts off
+  count as unsolved: the paper's Equation 1), then the task's own (:meth:`_episode_stats`);
+  ``effort`` is the mean over the episode's steps of ``||act|| / 39`` (:meth:`_effort`).
+
+A task supplies the scene and the hooks :meth:`~HandTaskEnv._reset_one`,
+:meth:`~HandTaskEnv._reset_obs`, :meth:`~HandTaskEnv._gather`, :meth:`~HandTaskEnv._advance`
+and :meth:`~HandTaskEnv._episode_stats` (and :meth:`~HandTaskEnv._physics` where stepping is
+not a plain ``mj_step``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE, StepResult
+from curriculum_rl.envs.mujoco_batch import (
+    MUSCLE_ACTION_MAPPINGS,
+    MujocoBatch,
+    muscle_ctrl,
+    spawn_generators,
+)
+from curriculum_rl_tasks import myohand
+
+NU = myohand.NUM_MUSCLES
+NJ = myohand.NUM_JOINTS
+OBSERVATIONS = ("joints", "proprio")
+# The "proprio" observation's head: muscle lengths (m), velocities (m/s), forces (N, negative =
+# pulling) at the post-step state, in place of the hand's joint angles (and velocities).
+PROPRIO_HEAD = (("muscle_length", NU), ("muscle_velocity", NU), ("muscle_force", NU))
+
+# Env rows: a slice (all envs) or an index array.
+Rows = slice | np.ndarray
+
+
+def obs_layout(
+    head: tuple[tuple[str, int], ...], tail: tuple[tuple[str, int], ...]
+) -> dict[str, slice]:
+    """Name -> slice of consecutive blocks ``head + tail``."""
+    out, start = {}, 0
+    for name, size in (*head, *tail):
+        out[name] = slice(start, start + size)
+        start += size
+    return out
+
+
+def _either(options: tuple[str, ...]) -> str:
+    """``'a', 'b' or 'c'``."""
+    names = [repr(o) for o in options]
+    return " or ".join([", ".join(names[:-1]), names[-1]]) if len(names) > 1 else names[0]
+
+
+@dataclass(frozen=True)
+class HandEnvConfig:
+    """Run-wide options of a MyoHand task env (not changed by curriculum stages).
+
+    The defaults are MyoSuite's legacy hand physics on myo-sim's model; tasks redeclare the
+    fields whose defaults differ (always ``frame_skip`` and ``episode_steps``).
+    """
+
+    # "joints" (the task's MyoSuite layout) or "proprio" (the hand's joint angles replaced by
+    # the 39 muscle lengths, velocities and forces at the post-step state).
+    observation: str = "joints"
+    # "sigmoid" (MyoSuite: 1/(1+exp(-5(a-0.5)))) or "linear" ((a+1)/2) muscle excitation map.
+    action_mapping: str = "sigmoid"
+    # Threads stepping the physics of the batch (mj_step releases the GIL).
+    physics_threads: int = 1
+    # Physics substeps per control step.
+    frame_skip: int = 10
+    # Control steps per episode (truncation).
+    episode_steps: int = 100
+    # The hand build (curriculum_rl_tasks.myohand.HandOptions; these defaults: MyoSuite's legacy
+    # hand physics on myo-sim's model). Inertia floor (kg m^2) of every body, None = myo-sim's.
+    hand_inertia_floor: float | None = 1e-4
+    # "legacy" (MyoSuite's skin set, self-collision), "myosim" (as built), "palm" (palm skins)
+    # or "none" (no colliders).
+    hand_collision: str = "legacy"
+    # solimp of the hand's collision geoms; None keeps myo-sim's.
+    hand_skin_solimp: tuple[float, ...] | None = myohand.LEGACY_SKIN_SOLIMP
+    # Restore the legacy lunate mass (~14.2 g of pruned wrap geometry).
+    hand_lunate_phantom_mass: bool = True
+    # Place the forearm where MyoSuite's legacy hand is (palm tilt, absolute heights).
+    hand_legacy_placement: bool = True
+    # Legacy radius inertia instead of myo-sim's 1e-3 floor.
+    hand_legacy_radius_inertia: bool = True
+    # Legacy thumb-CMC ranges and little-finger DIP axis.
+    hand_legacy_kinematics: bool = True
+
+    def __post_init__(self) -> None:
+        if isinstance(self.hand_skin_solimp, list):  # from YAML / OmegaConf
+            object.__setattr__(self, "hand_skin_solimp", tuple(self.hand_skin_solimp))
+        if self.hand_collision not in myohand.COLLISION_MODES:
+            raise ValueError(
+                f"hand_collision must be one of {myohand.COLLISION_MODES}, "
+                f"got {self.hand_collision!r}"
+            )
+        if self.observation not in OBSERVATIONS:
+            raise ValueError(
+                f"observation must be {_either(OBSERVATIONS)}, got {self.observation!r}"
+            )
+        if self.action_mapping not in MUSCLE_ACTION_MAPPINGS:
+            raise ValueError(
+                f"action_mapping must be {_either(MUSCLE_ACTION_MAPPINGS)}, "
+                f"got {self.action_mapping!r}"
+            )
+        if self.physics_threads < 1 or self.frame_skip < 1 or self.episode_steps < 1:
+            raise ValueError("physics_threads, frame_skip and episode_steps must be >= 1")
+
+    @property
+    def hand(self) -> myohand.HandOptions:
+        """The :class:`~curriculum_rl_tasks.myohand.HandOptions` these fields describe."""
+        return myohand.HandOptions(
+            inertia_floor=self.hand_inertia_floor,
+            collision=self.hand_collision,
+            skin_solimp=self.hand_skin_solimp,  # type: ignore[arg-type]
+            lunate_phantom_mass=self.hand_lunate_phantom_mass,
+            legacy_placement=self.hand_legacy_placement,
+            legacy_radius_inertia=self.hand_legacy_radius_inertia,
+            legacy_kinematics=self.hand_legacy_kinematics,
+        )
+
+
+class HandTaskEnv:
+    """``num_envs`` MyoHand simulators stepped together (see the module docstring).
+
+    Subclasses set :attr:`reward_terms` (names, in the order of the weight vector),
+    :attr:`metric_names` and :attr:`params_type`, call :meth:`_setup` from ``__init__`` and
+    implement the hooks.
+    """
+
+    reward_terms: tuple[str, ...] = ()
+    metric_names: tuple[str, ...] = ()
+    params_type: type = object
+    has_conditions = False
+
+    def _setup(
+        self,
+        num_envs: int,
+        params: Any,
+        config: HandEnvConfig,
+        seed: int,
+        model: mujoco.MjModel,
+        layout: dict[str, slice],
+    ) -> None:
+        """Build the batch on ``model`` and allocate the per-env state (then seed)."""
+        self.config = config
+        self.sim = MujocoBatch(model, num_envs, config.physics_threads)
+        self.num_envs = n = int(num_envs)
+        self.action_size = NU
+        self.layout = layout
+        self.observation_size = max(s.stop for s in layout.values())
+        self.max_episode_steps = config.episode_steps
+        self.frame_skip = config.frame_skip
+        self.dt = config.frame_skip * model.opt.timestep
+        self._proprio = config.observation == "proprio"
+        self._pending = self._check_params(params)
+        self.params: list[Any] = [self._pending] * n
+        nterms = len(self.reward_terms)
+        self.weights = np.zeros((n, nterms))
+        # Episode progress.
+        self.counter = np.zeros(n, dtype=np.int64)
+        self.episode_return = np.zeros(n)
+        self.solved_steps = np.zeros(n)
+        self.effort_sum = np.zeros(n)
+        self.ep_unstable = np.zeros(n)
+        self.terms = np.zeros((n, nterms))  # the last step's reward terms
+        # Envs start "not running": call reset() first (stepping them before is a no-op).
+        self.done = np.ones(n, dtype=bool)
+        self.terminated = np.zeros(n, dtype=bool)
+        self.truncated = np.zeros(n, dtype=bool)
+        # Post-step buffers filled by the physics workers.
+        self.qpos = np.zeros((n, model.nq))
+        self.qvel = np.zeros((n, model.nv))
+        self.act = np.zeros((n, model.na))
+        self.muscle = np.zeros((n, 3, NU)) if self._proprio else None
+        self.obs = np.zeros((n, self.observation_size), dtype=np.float32)
+        self._ctrl = np.zeros((n, NU))
+        self.seed(seed)
+
+    # ----------------------------------------------------------------------------- protocol
+
+    def seed(self, seed: int) -> None:
+        """Re-seed: env ``i`` draws from ``SeedSequence(seed).spawn(N)[i]``."""
+        self.rngs = spawn_generators(seed, self.num_envs)
+
+    def set_params(self, params: Any) -> None:
+        """Use ``params`` from each env's next :meth:`reset` on (never mid-episode)."""
+        self._pending = self._check_params(params)
+
+    def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
+        """Start new episodes where ``mask`` is true (all if ``None``); return ``[N, obs]``."""
+        idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
+        for i in idx:
+            i = int(i)
+            self.params[i] = self._pending
+            self._clear_episode(i)
+            self._reset_one(i, self._pending)
+        if idx.size:
+            self._reset_obs(idx)
+        return self.obs.copy()
+
+    def step(self, action: np.ndarray) -> StepResult:
+        """Advance every running env by one control step (``frame_skip`` physics substeps)."""
+        n = self.num_envs
+        action = np.asarray(action, dtype=np.float64).reshape(n, NU)
+        muscle_ctrl(action, self.config.action_mapping, out=self._ctrl)
+        idx = np.flatnonzero(~self.done)
+        reward = np.zeros(n, dtype=np.float32)
+        if idx.size:
+            unstable = self._physics(idx)
+            self.counter[idx] += 1
+            reward[idx] = self._advance(idx, unstable)
+        episode = {
+            EPISODE_RETURN: self.episode_return.copy(),
+            EPISODE_LENGTH: self.counter.astype(np.float64),
+            UNSTABLE: self.ep_unstable.copy(),
+            "solved_fraction": self.solved_steps / self.max_episode_steps,
+            **self._episode_stats(),
+        }
+        return StepResult(
+            self.obs.copy(), reward, self.terminated.copy(), self.truncated.copy(), episode
+        )
+
+    def close(self) -> None:
+        """Stop the physics threads."""
+        self.sim.close()
+
+    # --------------------------------------------------------------- RecordableEnv (optional)
+
+    def step_record(self) -> dict[str, np.ndarray]:
+        """The last step's hand state, muscle excitations/activations and reward terms."""
+        return {**self._hand_record(), **self._terms_record()}
+
+    def episode_record(self) -> dict[str, np.ndarray]:
+        """The running episodes' draws (task-specific)."""
+        return {}
+
+    # --------------------------------------------------------------------------- task hooks
+
+    def _reset_one(self, i: int, params: Any) -> None:
+        """Start env ``i``'s episode with ``params``: draws, start state, gathered state (the
+        bookkeeping is already cleared)."""
+        raise NotImplementedError
+
+    def _reset_obs(self, idx: np.ndarray) -> None:
+        """Write the observation rows of the envs ``idx`` just reset."""
+        raise NotImplementedError
+
+    def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """Post-physics (worker thread): copy what the observation needs out of env ``i``."""
+        raise NotImplementedError
+
+    def _physics(self, idx: np.ndarray) -> np.ndarray:
+        """Step the envs ``idx`` (gathering their state); return their ``unstable`` flags."""
+        unstable = self.sim.step(self._ctrl, self.frame_skip, idx, self._gather, check_finite=False)
+        return unstable[idx]
+
+    def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
+        """Reward, termination, bookkeeping (:meth:`_finish_step`) and observations of the
+        stepped envs ``idx``; returns their rewards."""
+        raise NotImplementedError
+
+    def _episode_stats(self) -> dict[str, np.ndarray]:
+        """The task's episode statistics after ``solved_fraction``, in report order."""
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------------------ helpers
+
+    def _check_params(self, params: Any) -> Any:
+        if not isinstance(params, self.params_type):
+            raise TypeError(
+                f"{type(self).__name__} params must be {self.params_type.__name__}, "
+                f"got {type(params).__name__}"
+            )
+        return params
+
+    def _clear_episode(self, i: int) -> None:
+        """Zero env ``i``'s episode statistics and flags (it is running again)."""
+        self.counter[i] = 0
+        self.episode_return[i] = 0.0
+        self.solved_steps[i] = 0.0
+        self.effort_sum[i] = 0.0
+        self.ep_unstable[i] = 0.0
+        self.terms[i] = 0.0
+        self.done[i] = self.terminated[i] = self.truncated[i] = False
+
+    def _act_norm(self, sel: Rows) -> np.ndarray:
+        """``||act|| / 39`` of envs ``sel`` (the ``act_reg`` term and the effort)."""
+        act = self.act[sel]
+        return np.sqrt(np.einsum("ij,ij->i", act, act)) / NU
+
+    def _finish_step(
+        self,
+        sel: Rows,
+        terms: np.ndarray,
+        solved: np.ndarray,
+        act_norm: np.ndarray,
+        failed: np.ndarray,
+        unstable: np.ndarray,
+    ) -> np.ndarray:
+        """Reward and episode bookkeeping of the stepped envs ``sel``; returns their rewards.
+
+        ``terms``, ``solved`` and ``act_norm`` must already be zeroed where ``unstable``.
+        """
+        reward = np.einsum("ij,ij->i", self.weights[sel], terms)
+        self.terms[sel] = terms
+        self.episode_return[sel] += reward
+        self.solved_steps[sel] += solved
+        self.effort_sum[sel] += act_norm
+        terminated = failed | unstable
+        truncated = (self.counter[sel] >= self.max_episode_steps) & ~terminated
+        self.terminated[sel] = terminated
+        self.truncated[sel] = truncated
+        self.done[sel] = terminated | truncated
+        self.ep_unstable[sel] = unstable
+        return reward
+
+    def _stable_rows(self, sel: Rows, unstable: np.ndarray) -> tuple[Rows, Rows]:
+        """``(good, rows)``: which of the stepped envs ``sel`` get a new observation (an unstable
+        env keeps its previous, finite one) -- ``good`` indexes arrays over ``sel``, ``rows``
+        the envs."""
+        if unstable.any():
+            good = ~unstable
+            return good, np.arange(self.num_envs)[sel][good]
+        return slice(None), sel
+
+    def _effort(self) -> np.ndarray:
+        """Mean ``||act|| / 39`` over each episode's steps so far."""
+        return self.effort_sum / np.maximum(self.counter, 1)
+
+    def _write_hand(self, rows: Rows, joints: str, velocities: str | None) -> None:
+        """The observation's hand head: joint angles (and velocities x dt) or muscle state.
+
+        ``joints``/``velocities`` name the layout entries of the ``joints`` variant; their
+        sizes say how many of the first hand joints they hold.
+        """
+        lay, obs = self.layout, self.obs
+        if self._proprio:
+            obs[rows, lay["muscle_length"]] = self.muscle[rows, 0]
+            obs[rows, lay["muscle_velocity"]] = self.muscle[rows, 1]
+            obs[rows, lay["muscle_force"]] = self.muscle[rows, 2]
+            return
+        s = lay[joints]
+        obs[rows, s] = self.qpos[rows, : s.stop - s.start]
+        if velocities is not None:
+            s = lay[velocities]
+            obs[rows, s] = self.qvel[rows, : s.stop - s.start] * self.dt
+
+    def _hand_record(self) -> dict[str, np.ndarray]:
+        return {
+            "qpos": self.qpos[:, :NJ].copy(),
+            "qvel": self.qvel[:, :NJ].copy(),
+            "ctrl": self._ctrl.copy(),
+            "muscle_act": self.act.copy(),
+        }
+
+    def _terms_record(self) -> dict[str, np.ndarray]:
+        terms = enumerate(self.reward_terms)
+        return {f"reward/{name}": self.terms[:, k].copy() for k, name in terms}

@@ -1,0 +1,191 @@
+"""Helpers shared by the MyoHand task tests: env fixtures, rollouts and the checks every hand task
+makes the same way (its task-specific numbers stay in its own tests).
+
+What ``tests/tasks/test_contract.py`` already checks for every registered task -- protocol
+membership, observation shape and dtype, finite values, same seed -> same rollout, other seed ->
+other rollout, every curriculum stage builds an env -- is not repeated here.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import mujoco
+import numpy as np
+import pytest
+
+from curriculum_rl.envs.batched import StepResult
+from curriculum_rl_tasks import objects
+from tests.helpers import add_test_plugin
+
+MakeEnv = Callable[..., Any]
+
+
+def random_actions(n: int, seed: int = 0) -> Iterator[np.ndarray]:
+    """Endless ``[n, 39]`` uniform actions in [-1, 1]."""
+    rng = np.random.default_rng(seed)
+    while True:
+        yield rng.uniform(-1.0, 1.0, (n, 39))
+
+
+def env_fixture(env_type: type, config_type: type, default_params: Any) -> Any:
+    """A ``make_env`` fixture: ``make_env(n=2, params=default_params, seed=0, **config)``
+    builds an ``env_type`` with ``config_type(**config)`` and closes it after the test."""
+
+    @pytest.fixture
+    def make_env() -> Iterator[MakeEnv]:
+        envs = []
+
+        def make(n: int = 2, params: Any = default_params, seed: int = 0, **config: Any) -> Any:
+            env = env_type(n, params, config_type(**config), seed=seed)
+            envs.append(env)
+            return env
+
+        yield make
+        for env in envs:
+            env.close()
+
+    return make_env
+
+
+def plugin_fixture(name: str) -> Any:
+    """A ``registered`` fixture: task ``name`` resolvable by ``load_task`` (its entry point)."""
+
+    @pytest.fixture
+    def registered(monkeypatch: pytest.MonkeyPatch) -> str:
+        add_test_plugin(monkeypatch, name, f"curriculum_rl_tasks.{name}.plugin:PLUGIN")
+        return name
+
+    return registered
+
+
+def rollout(env: Any, steps: int = 25, seed: int = 7) -> np.ndarray:
+    """The observations of a random-action rollout from ``reset``, done envs reset at once."""
+    out = [env.reset()]
+    actions = random_actions(env.num_envs, seed=seed)
+    for _ in range(steps):
+        r = env.step(next(actions))
+        out.append(r.observation)
+        done = r.terminated | r.truncated
+        if done.any():
+            out.append(env.reset(done))
+    return np.stack(out)
+
+
+def check_seeding_beyond_the_contract(make_env: MakeEnv, params: Any, n: int) -> None:
+    """Rollouts with ``params`` do not depend on the physics thread count, and ``seed()``
+    re-seeds an env as if it had been built with that seed."""
+    a = rollout(make_env(n, params, seed=3))
+    assert np.array_equal(a, rollout(make_env(n, params, seed=3, physics_threads=2)))
+    reseeded = make_env(n, params, seed=99)
+    reseeded.seed(3)
+    assert np.array_equal(rollout(reseeded), a)
+
+
+def check_action_mappings(
+    make_env: MakeEnv, mappings: tuple[str, ...] = ("sigmoid", "linear")
+) -> dict[str, np.ndarray]:
+    """Each mapping's excitations reach ``ctrl`` (out-of-range actions clipped first); returns
+    mapping -> the expected ``[2, 39]`` excitations."""
+    a = np.linspace(-1.0, 1.0, 39)[None].repeat(2, 0)
+    a[1, :3] = (-5.0, 5.0, 0.5)  # out of range: clipped
+    clipped = np.clip(a, -1, 1)
+    wants = {
+        "sigmoid": 1.0 / (1.0 + np.exp(-5.0 * (clipped - 0.5))),
+        "linear": (clipped + 1.0) / 2.0,
+    }
+    for mapping in mappings:
+        env = make_env(2, action_mapping=mapping)
+        env.reset()
+        env.step(a)
+        for i in range(2):
+            assert env.sim.datas[i].ctrl == pytest.approx(wants[mapping][i], rel=1e-12)
+    return wants
+
+
+def check_muscle_state(env: Any, obs: np.ndarray, i: int) -> mujoco.MjData:
+    """The ``proprio`` head of env ``i``'s observation is the exact post-step muscle state;
+    returns the ``mj_forward``-ed copy of its data for further checks."""
+    d = copy.copy(env.sim.datas[i])
+    mujoco.mj_forward(env.sim.models[i], d)
+    o = obs[i].astype(np.float64)
+    layout = env.layout
+    assert o[layout["muscle_length"]] == pytest.approx(d.actuator_length, rel=1e-6, abs=1e-7)
+    assert o[layout["muscle_velocity"]] == pytest.approx(d.actuator_velocity, rel=1e-5, abs=1e-6)
+    assert o[layout["muscle_force"]] == pytest.approx(d.actuator_force, rel=1e-5, abs=1e-4)
+    return d
+
+
+def check_done_envs_stay_frozen(env: Any) -> None:
+    """For a 2-env ``env`` whose first step ends both episodes: stepping done envs changes
+    nothing, and an env reset alone runs again while the other stays frozen."""
+    env.reset()
+    first = env.step(np.zeros((2, 39)))
+    assert first.terminated.all() and first.episode["episode_length"] == pytest.approx([1, 1])
+    again = env.step(np.ones((2, 39)))
+    assert np.array_equal(again.observation, first.observation)
+    assert not again.reward.any() and again.terminated.all()
+    assert again.episode["episode_length"] == pytest.approx([1, 1])
+    env.reset(np.array([True, False]))
+    third = env.step(np.zeros((2, 39)))
+    assert third.episode["episode_length"] == pytest.approx([1, 1])  # env 0 restarted
+    assert np.array_equal(third.observation[1], first.observation[1])
+
+
+def check_instability_ends_only_that_episode(
+    make_env: MakeEnv, i: int = 0, dof: int = 0, value: float = np.nan
+) -> StepResult:
+    """Blowing up ``qvel[dof]`` of env ``i`` of 2 ends only its episode, unstable, with no
+    reward and its last good observation; a fresh episode runs again. Returns the unstable
+    step's result."""
+    env = make_env(2)
+    env.reset()
+    before = env.step(np.zeros((2, 39))).observation
+    env.sim.datas[i].qvel[dof] = value
+    r = env.step(np.zeros((2, 39)))
+    only = (np.arange(2) == i).tolist()
+    assert r.terminated.tolist() == only
+    assert r.episode["unstable"].tolist() == [float(x) for x in only]
+    assert np.isfinite(r.observation).all()
+    assert np.array_equal(r.observation[i], before[i])  # the last good observation
+    assert r.reward[i] == 0.0
+    env.reset(np.arange(2) == i)
+    again = env.step(np.zeros((2, 39)))
+    assert not again.terminated[i] and again.episode["unstable"][i] == 0.0
+    return r
+
+
+def mean_random_episode_length(env: Any, episodes: int) -> float:
+    """Mean length of ``episodes`` random-action episodes (actions seeded 1234); closes ``env``."""
+    rng = np.random.default_rng(1234)
+    lengths: list[float] = []
+    env.reset()
+    while len(lengths) < episodes:
+        result = env.step(rng.uniform(-1.0, 1.0, (env.num_envs, 39)))
+        done = result.terminated | result.truncated
+        if done.any():
+            lengths.extend(result.episode["episode_length"][done].tolist())
+            env.reset(done)
+    env.close()
+    return float(np.mean(lengths[:episodes]))
+
+
+def float_fields(m: mujoco.MjModel) -> dict[str, np.ndarray]:
+    """Every floating-point array of a model, by name."""
+    out = {}
+    for name in dir(m):
+        value = getattr(m, name, None)
+        if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+            out[name] = value
+    return out
+
+
+def offset_in_trapezium(scene: Any) -> np.ndarray:
+    """The object's start position in the ``trapezium_r`` frame at the start pose."""
+    d = mujoco.MjData(scene.model)
+    d.qpos[:23] = objects.start_qpos()
+    mujoco.mj_kinematics(scene.model, d)
+    trap = scene.model.body("trapezium_r").id
+    return d.xmat[trap].reshape(3, 3).T @ (scene.frame.pos - d.xpos[trap])
