@@ -46,7 +46,6 @@ _LOGGED = (
     "entropy",
     "clip_fraction",
     "kl_approx",
-    "explained_variance",
 )
 
 
@@ -57,6 +56,16 @@ def _adam(params: list[torch.nn.Parameter], lr: float, eps: float) -> torch.opti
         return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
     except (RuntimeError, TypeError, ValueError):
         return torch.optim.Adam(params, lr=lr, eps=eps)
+
+
+def explained_variance(predicted: torch.Tensor, target: torch.Tensor) -> float:
+    """``1 - Var(target - predicted) / Var(target)`` over all frames (NaN for a constant target):
+    how much of the return's variance the collection-time values explain, as SB3 logs it."""
+    target, predicted = target.reshape(-1).double(), predicted.reshape(-1).double()
+    total = target.var(correction=0)
+    if total == 0:
+        return float("nan")
+    return float(1.0 - (target - predicted).var(correction=0) / total)
 
 
 class PPO:
@@ -81,6 +90,8 @@ class PPO:
             loss_critic_type="l2",
             normalize_advantage=bool(settings.get("normalize_advantage", True)),
             functional=False,
+            # TorchRL takes the variance over dim 0 only: degenerate for [1, T] minibatches.
+            log_explained_variance=False,
         )
         self.loss.set_keys(sample_log_prob=LOG_PROB_KEY)
         self.gae = GAE(
@@ -167,6 +178,9 @@ class PPO:
                 totals["grad_norm"] += float(grad_norm)
                 count += 1
         stats = {f"train/{k}": v / max(count, 1) for k, v in totals.items()}
+        stats["train/explained_variance"] = explained_variance(
+            batch.get("state_value"), batch.get("value_target")
+        )
         stats["train/updates"] = float(count)
         stats["train/action_std"] = float(self.actor.head.log_std.detach().exp().mean())
         stats["train/lr"] = float(s["lr"])
