@@ -110,13 +110,27 @@ class RecurrentTrunk(nn.Module):
     def step(
         self, obs: torch.Tensor, h: torch.Tensor, c: torch.Tensor, is_init: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        """One step for ``[B]`` envs: returns ``(features, lstm_out, h_next, c_next)``."""
+        """One step for ``[B]`` envs: returns ``(features, lstm_out, h_next, c_next)``.
+
+        Runs ``torch.lstm_cell`` layer by layer (the same arithmetic as ``nn.LSTM``; one time
+        step through ``nn.LSTM`` costs about twice as much on the CPU at collection sizes).
+        """
         keep = (~is_init.reshape(-1, 1, 1)).to(h.dtype)
-        h0 = (h * keep).transpose(0, 1).contiguous()
-        c0 = (c * keep).transpose(0, 1).contiguous()
-        out, (h1, c1) = self.lstm(self.obs_norm.normalize(obs).unsqueeze(1), (h0, c0))
-        out = out.squeeze(1)
-        return self.mlp(out), out, h1.transpose(0, 1), c1.transpose(0, 1)
+        h, c = h * keep, c * keep
+        out = self.obs_norm.normalize(obs)
+        hs, cs = [], []
+        for k in range(self.lstm.num_layers):
+            out, c_k = torch.lstm_cell(
+                out,
+                (h[:, k], c[:, k]),
+                getattr(self.lstm, f"weight_ih_l{k}"),
+                getattr(self.lstm, f"weight_hh_l{k}"),
+                getattr(self.lstm, f"bias_ih_l{k}"),
+                getattr(self.lstm, f"bias_hh_l{k}"),
+            )
+            hs.append(out)
+            cs.append(c_k)
+        return self.mlp(out), out, torch.stack(hs, 1), torch.stack(cs, 1)
 
     def sequence(
         self, obs: torch.Tensor, h: torch.Tensor, c: torch.Tensor, is_init: torch.Tensor
