@@ -297,8 +297,12 @@ class Trainer:
                     finished = self._iteration(progress)
                     if stop.requested:  # between iterations the state is consistent: save it
                         path = self._write_checkpoint()
-                        self.run.event("interrupted", frames=self.counters.frames,
-                                       signal=stop.requested, checkpoint=str(path))
+                        self.run.event(
+                            "interrupted",
+                            frames=self.counters.frames,
+                            signal=stop.requested,
+                            checkpoint=str(path),
+                        )
                         stop.chain()
                         raise _Stopped
             self._final_eval_if_needed()
@@ -313,8 +317,11 @@ class Trainer:
             raise KeyboardInterrupt from None
         except KeyboardInterrupt:  # a second interrupt: stop at once, keep what was saved
             last = list_checkpoints(self.run.checkpoints)
-            self.run.event("interrupted", frames=self.counters.frames,
-                           checkpoint=str(last[-1]) if last else None)
+            self.run.event(
+                "interrupted",
+                frames=self.counters.frames,
+                checkpoint=str(last[-1]) if last else None,
+            )
             raise
         except (TrainingDivergedError, EnvWorkerError) as exc:
             self.run.event(
@@ -505,8 +512,11 @@ class _GracefulStop:
         if self.requested and signum == signal.SIGINT:
             raise KeyboardInterrupt
         self.requested = signal.Signals(signum).name
-        print(f"\n{self.requested}: stopping after this iteration with a checkpoint "
-              "(press Ctrl-C again to stop now)", file=sys.stderr)
+        print(
+            f"\n{self.requested}: stopping after this iteration with a checkpoint "
+            "(press Ctrl-C again to stop now)",
+            file=sys.stderr,
+        )
 
     def chain(self) -> None:
         """Call the handler that was installed before ours for the requested signal (e.g. a
