@@ -14,9 +14,10 @@ one invocation, and the ratios are computed from that same run:
 * **update limit**: raw PyTorch forward + backward + fused Adam of the same LSTM actor and
   critic on the same minibatch shapes (no episode resets, no TensorDicts), as frames/s at the
   setting's epochs;
-* **physics limit**: raw ``mj_step`` of the same 16 envs (first-stage params) on both cores,
-  the better of one process with a 2-thread pool and two processes with 8 envs each, as control
-  steps/s (mj_step/s ÷ frame skip), with resets at the random policy's episode length.
+* **physics limit**: raw ``mj_step`` of the same 16 envs (first-stage params, uniform random
+  actions) on both cores, the better of one process with a 2-thread pool and two processes with
+  8 envs each, as control steps/s (mj_step/s ÷ frame skip), with resets at the random policy's
+  episode length; measured before, between and after the trainer runs, the median is used.
 
 Ours runs in two layouts: one process stepping 16 envs with a 2-thread physics pool, and two
 env worker processes (``MultiSyncCollector``) with 8 single-threaded envs each.
@@ -36,9 +37,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -60,16 +63,60 @@ SETTINGS = {
 NUM_ENVS, STEPS, EPOCHS = 16, 128, 10
 
 
-def peak_rss_gb() -> float:
-    """This process's peak resident memory (VmHWM), GB."""
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith("VmHWM:"):
-            return int(line.split()[1]) / 1024**2
-    return float("nan")
+def _status_kb(pid: int | str, field: str) -> int:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith(field):
+                return int(line.split()[1])
+    except (FileNotFoundError, ProcessLookupError, PermissionError):
+        pass
+    return 0
+
+
+def _descendants(root: int) -> list[int]:
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (FileNotFoundError, ProcessLookupError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [root]
+    while todo:
+        pid = todo.pop()
+        out += children.get(pid, [])
+        todo += children.get(pid, [])
+    return out
+
+
+class TreeMemory:
+    """Peak resident memory of this process plus its descendants (env worker processes),
+    sampled every 0.2 s; shared pages count once per process, so this is an upper bound."""
+
+    def __init__(self) -> None:
+        self.peak_kb = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+        self._thread.start()
+
+    def _sample(self) -> None:
+        me = os.getpid()
+        while not self._stop.wait(0.2):
+            total = sum(_status_kb(p, "VmRSS:") for p in [me, *_descendants(me)])
+            self.peak_kb = max(self.peak_kb, total)
+
+    def peak_gb(self) -> float:
+        self._stop.set()
+        own_peak = _status_kb("self", "VmHWM:")  # catches spikes between samples
+        return max(self.peak_kb, own_peak) / 1024**2
+
+
+MEMORY: TreeMemory | None = None
 
 
 def _emit(result: dict) -> None:
-    result["peak_rss_gb"] = peak_rss_gb()
+    result["peak_rss_gb"] = MEMORY.peak_gb() if MEMORY else _status_kb("self", "VmHWM:") / 1024**2
     print("RESULT " + json.dumps(result))
 
 
@@ -99,9 +146,11 @@ def measure_ours(setting: str, batches: int, workers: int, physics_threads: int)
                 f"algo.steps_per_env={STEPS}",
                 f"algo.epochs={EPOCHS}",
                 f"total_frames={frames * batches}",
+                f"collector.workers={workers}",
                 f"task.env.physics_threads={physics_threads}",
             ]
         )
+        assert (cfg.collector.workers, cfg.task.env.physics_threads) == (workers, physics_threads)
         assert (cfg.algo.minibatch_size, cfg.algo.sequence_length) == (
             SETTINGS[setting]["minibatch"],
             SETTINGS[setting]["seq"],
@@ -324,6 +373,8 @@ def main() -> None:
     parser.add_argument("--child", nargs=argparse.REMAINDER)
     args = parser.parse_args()
     if args.child:
+        global MEMORY
+        MEMORY = TreeMemory()
         kind, *rest = args.child
         {
             "ours": lambda: measure_ours(rest[0], *map(int, rest[1:4])),
@@ -333,7 +384,9 @@ def main() -> None:
         }[kind]()
         return
     started = time.time()
-    physics, _ = physics_limit(300)
+    # The machine's speed drifts over minutes: the physics limit is measured before, between
+    # and after the trainer runs, and the median is the limit every ratio uses.
+    samples = [physics_limit(300)[0]]
     rows = []
     for setting in args.settings:
         limit = _child(["limit", setting, "30" if setting == "a" else "6"])
@@ -343,9 +396,17 @@ def main() -> None:
         }
         sb3 = {} if args.skip_sb3 else _child(["sb3", setting, "3"])
         rows.append((setting, limit, ours, sb3))
+        samples.append(physics_limit(300)[0])
+    physics = statistics.median(samples)
+    print(
+        "physics limit: median of "
+        + ", ".join(f"{v:.0f}" for v in samples)
+        + f" = {physics:.0f} frames/s"
+    )
     print(
         f"\n{'':<4}{'':<12}{'collect':>9}{'update':>9}{'e2e':>9}{'peak GB':>9}"
-        "   (ours WxT: W env worker processes x T physics threads)"
+        "   (ours WxT: W env worker processes x T physics threads; peak GB: resident memory of"
+        " the measuring process and its workers)"
     )
     for setting, limit, ours, sb3 in rows:
         print(f"({setting}) {SETTINGS[setting]['label']}")

@@ -1,0 +1,177 @@
+"""What the PPO update's design choices buy, measured side by side in one run.
+
+The production update (``curriculum_rl.train.ppo.PPO.update``, TorchRL ``ClipPPOLoss`` over our
+sequence-mode LSTM actor and critic) on one Baoding-shaped batch (16 envs x 128 steps, 86
+observations, 39 actions), in variants that each undo one choice:
+
+* **ours** -- episodes cut inside a minibatch's rows: segments of similar length run side by
+  side in a few padded ``nn.LSTM`` calls (``length_buckets``); fused Adam;
+* **one padded call** -- every segment padded to the longest, one call per minibatch;
+* **per-step loop** -- where an episode starts inside a row, the LSTM steps one time step at a
+  time (what sb3-contrib's ``RecurrentPPO`` does, the cause of its 37 frames/s update);
+* **Adam foreach** / **Adam for-loop** -- PyTorch's default multi-tensor and the per-tensor
+  Adam instead of the fused kernel.
+
+Episode starts follow the first SDS stage early in training (episode lengths drawn
+geometrically, mean ``--episode-length`` steps, 21 by default as measured in the first batches of a
+Baoding run). Variants run interleaved for ``--rounds`` rounds of one epoch each (same batch,
+same minibatch order per round); the table gives the median ms per minibatch, the update's
+frames/s at 10 epochs and the time relative to ours. One torch thread (the trainer's default).
+
+Usage::
+
+    python bench/update_components.py            # ~2 minutes
+    python bench/update_components.py --settings b --rounds 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+import torch
+from tensordict import TensorDict
+
+from curriculum_rl.models import recurrent
+from curriculum_rl.models.normalization import RunningMeanStd
+from curriculum_rl.models.policy import LOG_PROB_KEY, CollectorPolicy
+from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic, RecurrentTrunk
+from curriculum_rl.train.ppo import PPO
+
+NUM_ENVS, STEPS, OBS, ACT, EPOCHS = 16, 128, 86, 39, 10
+SETTINGS = {"a": (32, 32), "b": (1024, 128)}  # minibatch frames, sequence length
+LABELS = {
+    "a": "(a) Table 2: minibatch 32 (1 x 32)",
+    "b": "(b) throughput preset: minibatch 1024 (8 x 128)",
+}
+PPO_SETTINGS = {
+    "lr": 2.55673e-5,
+    "clip_epsilon": 0.3,
+    "entropy_coeff": 3.62109e-6,
+    "critic_coeff": 0.835671,
+    "gamma": 0.99,
+    "gae_lambda": 0.9,
+    "max_grad_norm": 0.7,
+    "epochs": 1,
+}
+
+
+def make_batch(mean_length: float, seed: int) -> tuple[TensorDict, RecurrentActor, RecurrentCritic]:
+    """A collected-looking batch: the collection policy run step by step over random
+    observations with episode starts, so the stored recurrent states are the true ones."""
+    g = torch.Generator().manual_seed(seed)
+    norm = RunningMeanStd(OBS, clip=10.0)
+    actor = RecurrentActor(norm, OBS, ACT)
+    critic = RecurrentCritic(norm, OBS, 256, (256, 256))
+    policy = CollectorPolicy(actor, critic)
+    p_start = 1.0 / mean_length
+    h = {k: torch.zeros(NUM_ENVS, 1, 256) for k in ("actor_h", "actor_c", "critic_h", "critic_c")}
+    steps = []
+    for t in range(STEPS):
+        is_init = torch.rand(NUM_ENVS, 1, generator=g) < p_start
+        if t == 0:
+            is_init[:] = True
+        td = TensorDict(
+            {"observation": torch.randn(NUM_ENVS, OBS, generator=g), "is_init": is_init, **h},
+            batch_size=[NUM_ENVS],
+        )
+        policy(td)
+        h = {k: td.get(("next", k)) for k in h}
+        steps.append(td.exclude("next"))
+    batch = torch.stack(steps, dim=1)
+    batch.set("advantage", torch.randn(NUM_ENVS, STEPS, 1, generator=g))
+    batch.set("value_target", torch.randn(NUM_ENVS, STEPS, 1, generator=g))
+    batch.set(LOG_PROB_KEY, batch.get(LOG_PROB_KEY).detach())
+    return batch, actor, critic
+
+
+def per_step_sequence(self: RecurrentTrunk, obs, h, c, is_init):  # noqa: ANN001, ANN202
+    """Sequence mode as sb3-contrib runs it: one plain call when no episode starts inside the
+    rows, otherwise one LSTM step per time step (state zeroed at episode starts)."""
+    b, t = obs.shape[:2]
+    is_init = is_init.reshape(b, t)
+    if not is_init[:, 1:].any():
+        return ORIGINAL_SEQUENCE(self, obs, h, c, is_init)
+    hs, cs = h[:, 0], c[:, 0]
+    outs = []
+    for i in range(t):
+        features, _, hs, cs = self.step(obs[:, i], hs, cs, is_init[:, i])
+        outs.append(features)
+    return torch.stack(outs, dim=1)
+
+
+ORIGINAL_SEQUENCE = RecurrentTrunk.sequence
+
+
+@contextmanager
+def variant(name: str, ppo: PPO) -> Iterator[None]:
+    """Undo one design choice for the duration of the block."""
+    cost, optimizer = recurrent._CALL_COST, ppo.optimizer
+    try:
+        if name == "one padded call":
+            recurrent._CALL_COST = 10**12
+        elif name == "per-step loop":
+            RecurrentTrunk.sequence = per_step_sequence
+        elif name == "Adam foreach":
+            ppo.optimizer = torch.optim.Adam(ppo.parameters, lr=2.5e-5, eps=1e-5, foreach=True)
+        elif name == "Adam for-loop":
+            ppo.optimizer = torch.optim.Adam(ppo.parameters, lr=2.5e-5, eps=1e-5, foreach=False)
+        yield
+    finally:
+        recurrent._CALL_COST, ppo.optimizer = cost, optimizer
+        RecurrentTrunk.sequence = ORIGINAL_SEQUENCE
+
+
+VARIANTS = ("ours", "one padded call", "per-step loop", "Adam foreach", "Adam for-loop")
+
+
+def time_epoch(update: Callable[[], dict], seed: int) -> tuple[float, int]:
+    torch.manual_seed(seed)  # the same minibatch order for every variant in a round
+    t = time.perf_counter()
+    stats = update()
+    return time.perf_counter() - t, int(stats["train/updates"])
+
+
+def run(setting: str, rounds: int, mean_length: float) -> None:
+    minibatch, seq = SETTINGS[setting]
+    batch, actor, critic = make_batch(mean_length, seed=0)
+    starts = int(batch.get("is_init")[:, 1:].sum())
+    ppo = PPO(actor, critic, {**PPO_SETTINGS, "minibatch_size": minibatch, "sequence_length": seq})
+    update = lambda: ppo.update(batch)  # noqa: E731
+    with variant("ours", ppo):
+        time_epoch(update, 0)  # warm-up
+    per_mb: dict[str, list[float]] = {v: [] for v in VARIANTS}
+    for r in range(rounds):
+        for name in VARIANTS:
+            with variant(name, ppo):
+                seconds, count = time_epoch(update, r + 1)
+            per_mb[name].append(seconds / count)
+    print(
+        f"\n{LABELS[setting]}; {starts} episode starts inside the batch's rows "
+        f"(mean episode length {mean_length:g})"
+    )
+    print(f"    {'variant':<18}{'ms/minibatch':>14}{'frames/s':>10}{'time/ours':>11}")
+    ours = statistics.median(per_mb["ours"])
+    for name in VARIANTS:
+        t = statistics.median(per_mb[name])
+        print(f"    {name:<18}{t * 1e3:>14.1f}{minibatch / (EPOCHS * t):>10.0f}{t / ours:>10.2f}x")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--settings", nargs="*", default=["a", "b"], choices=list(SETTINGS))
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--episode-length", type=float, default=21.0)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    started = time.time()
+    for setting in args.settings:
+        run(setting, args.rounds, args.episode_length)
+    print(f"\ntotal {time.time() - started:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
