@@ -1,8 +1,8 @@
 """Every layer's output of the LSTM policy at one step, recomputed from the actor's pieces.
 
-:func:`policy_layers` runs ``RecurrentActor.step``'s operations one by one (normalisation, LSTM,
-each hidden layer of the MLP, the mean head) so the recorder can keep the intermediate outputs;
-:func:`verified_policy_layers` checks once, at the first step, that the result equals
+:func:`policy_layers` runs ``RecurrentActor.step``'s operations one by one (the trunk's
+normalisation and LSTM step, each hidden layer of the MLP, the mean head) so the recorder can
+keep the intermediate outputs; :func:`verified_policy_layers` checks once, at the first step, that the result equals
 ``actor.step`` bit for bit, so an architecture change cannot silently record wrong activations.
 """
 
@@ -31,12 +31,7 @@ def policy_layers(
     ``lstm_out`` and ``layer_<i>`` (the output of each hidden layer after its activation).
     """
     trunk = actor.trunk
-    keep = (~is_init.reshape(-1, 1, 1)).to(h.dtype)
-    h0 = (h * keep).transpose(0, 1).contiguous()
-    c0 = (c * keep).transpose(0, 1).contiguous()
-    out, (h1, c1) = trunk.lstm(trunk.obs_norm.normalize(obs).unsqueeze(1), (h0, c0))
-    out = out.squeeze(1)
-    h_next, c_next = h1.transpose(0, 1), c1.transpose(0, 1)
+    out, h_next, c_next = trunk.lstm_step(obs, h, c, is_init)
     n = obs.shape[0]
     layers = {
         "lstm_h": h_next.reshape(n, -1),

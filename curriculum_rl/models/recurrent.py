@@ -110,7 +110,14 @@ class RecurrentTrunk(nn.Module):
     def step(
         self, obs: torch.Tensor, h: torch.Tensor, c: torch.Tensor, is_init: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        """One step for ``[B]`` envs: returns ``(features, lstm_out, h_next, c_next)``.
+        """One step for ``[B]`` envs: returns ``(features, lstm_out, h_next, c_next)``."""
+        out, h1, c1 = self.lstm_step(obs, h, c, is_init)
+        return self.mlp(out), out, h1, c1
+
+    def lstm_step(
+        self, obs: torch.Tensor, h: torch.Tensor, c: torch.Tensor, is_init: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Normalisation and LSTM for one step: ``(lstm_out, h_next, c_next)``.
 
         Runs ``torch.lstm_cell`` layer by layer (the same arithmetic as ``nn.LSTM``; one time
         step through ``nn.LSTM`` costs about twice as much on the CPU at collection sizes).
@@ -130,7 +137,7 @@ class RecurrentTrunk(nn.Module):
             )
             hs.append(out)
             cs.append(c_k)
-        return self.mlp(out), out, torch.stack(hs, 1), torch.stack(cs, 1)
+        return out, torch.stack(hs, 1), torch.stack(cs, 1)
 
     def sequence(
         self, obs: torch.Tensor, h: torch.Tensor, c: torch.Tensor, is_init: torch.Tensor
