@@ -2,8 +2,9 @@
 
 :func:`policy_layers` runs ``RecurrentActor.step``'s operations one by one (the trunk's
 normalisation and LSTM step, each hidden layer of the MLP, the mean head) so the recorder can
-keep the intermediate outputs; :func:`verified_policy_layers` checks once, at the first step, that the result equals
-``actor.step`` bit for bit, so an architecture change cannot silently record wrong activations.
+keep the intermediate outputs; :func:`verified_policy_layers` checks once, at the first step,
+that the result equals ``actor.step`` bit for bit, so an architecture change cannot silently
+record wrong activations.
 """
 
 from __future__ import annotations
