@@ -224,11 +224,11 @@ def test_an_interrupted_run_keeps_a_consistent_checkpoint_and_resumes(tmp_path):
     (event,) = [e for e in load_events(run / "events.jsonl") if e["event"] == "interrupted"]
     assert event["signal"] == "SIGINT"
     assert event["checkpoint"].endswith(f"{event['frames']:012d}.pt")
-    out = run_cli(
+    out = run_cli(  # no run_dir=: resuming a run directory continues in it
         "task=pointmass",
         *TINY,
         f"total_frames={event['frames'] + 800}",
-        f"run_dir={run}",
         f"resume={run}",
     )
-    assert f"{event['frames'] + 800} frames" in out.stdout
+    assert f"run {run}: {event['frames'] + 800} frames" in out.stdout
+    assert (run / f"config.resumed_{event['frames']}.yaml").exists()
