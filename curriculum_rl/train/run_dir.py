@@ -65,11 +65,15 @@ class MetricsLogger:
     Args:
         run_dir: the run directory.
         tensorboard: also write TensorBoard event files under ``tb/``.
+        elapsed_before: seconds of training before this process (a resumed run's checkpoint),
+            so ``wall_time_s`` continues across resumes.
     """
 
-    def __init__(self, run_dir: RunDir, tensorboard: bool = False) -> None:
+    def __init__(
+        self, run_dir: RunDir, tensorboard: bool = False, elapsed_before: float = 0.0
+    ) -> None:
         self.run_dir = run_dir
-        self._start = time.time()
+        self._start = time.time() - float(elapsed_before)
         new = not run_dir.metrics.exists()
         self._file = open(run_dir.metrics, "a", newline="")
         self._csv = csv.writer(self._file)
@@ -86,9 +90,13 @@ class MetricsLogger:
                 ) from exc
             self._tb = SummaryWriter(str(run_dir.tensorboard))
 
+    def elapsed(self) -> float:
+        """Seconds of training so far, including those before a resume."""
+        return time.time() - self._start
+
     def log(self, metrics: Mapping[str, float], frames: int) -> None:
         """Record ``metrics`` at ``frames``; non-finite values are written as they are."""
-        wall = round(time.time() - self._start, 3)
+        wall = round(self.elapsed(), 3)
         for key, value in metrics.items():
             value = float(value)
             self._csv.writerow([frames, wall, key, value])

@@ -85,6 +85,8 @@ class Counters:
     iterations: int = 0
     last_eval_frame: int = 0
     last_ckpt_frame: int = 0
+    # Seconds of training up to the checkpoint, summed over resumes (metrics' wall_time_s axis).
+    wall_time_s: float = 0.0
 
 
 def build_networks(cfg: Any, obs_dim: int, act_dim: int) -> tuple[RecurrentActor, RecurrentCritic]:
@@ -144,7 +146,11 @@ class Trainer:
             checkpoint=bool(cfg.checkpoint.on_transition),
         )
         self._transition_ckpts: set[Path] = set()
-        self.logger = MetricsLogger(self.run, tensorboard=cfg.logger.backend == "tensorboard")
+        self.logger = MetricsLogger(
+            self.run,
+            tensorboard=cfg.logger.backend == "tensorboard",
+            elapsed_before=self.counters.wall_time_s,
+        )
         self.last_metrics: dict[str, float] = {}
         self._collector: ExperienceCollector | None = None
         self._eval_env = None
@@ -227,6 +233,7 @@ class Trainer:
 
     # ------------------------------------------------------------------ checkpoints
     def _write_checkpoint(self) -> Path:
+        self.counters.wall_time_s = self.logger.elapsed()
         payload = {
             "actor": self.actor.state_dict(),
             "critic": self.critic.state_dict(),

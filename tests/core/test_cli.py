@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import os
 import shutil
 import signal
@@ -232,3 +233,8 @@ def test_an_interrupted_run_keeps_a_consistent_checkpoint_and_resumes(tmp_path):
     )
     assert f"run {run}: {event['frames'] + 800} frames" in out.stdout
     assert (run / f"config.resumed_{event['frames']}.yaml").exists()
+    with open(run / "metrics.csv", newline="") as f:
+        rows = [(int(r["frames"]), float(r["wall_time_s"])) for r in csv.DictReader(f)]
+    before = max(w for frames, w in rows if frames <= event["frames"])
+    after = min(w for frames, w in rows if frames > event["frames"])
+    assert after >= before  # wall time continues across the resume
