@@ -73,3 +73,35 @@ def test_eval_records_a_video_of_one_episode(checkpoint):
     )
     video = [line.split(": ", 1)[1] for line in out.splitlines() if line.startswith("video: ")]
     assert video and os.path.getsize(video[0]) > 10_000
+
+
+def test_the_ablation_grid_runs_as_one_multirun(tmp_path):
+    """Figure 1G's grid (every curriculum x seeds) through Hydra multirun, with a tiny budget."""
+    sweep = tmp_path / "sweep"
+    run(
+        "-m",
+        "task=baoding",
+        "curriculum=none,location_only,speed_only,sds",
+        "seed=0,1",
+        "total_frames=256",
+        "collector.num_envs=2",
+        "collector.rollout_length=128",
+        "algo.minibatch_size=128",
+        "algo.epochs=1",
+        "eval.every_frames=0",
+        "task.env.physics_threads=1",
+        "logger.progress=false",
+        "logger.plot=false",
+        f"hydra.sweep.dir={sweep}",
+    )
+    runs = sorted(p for p in sweep.iterdir() if p.is_dir())
+    assert len(runs) == 8
+    first_stages = {}
+    for r in runs:
+        timeline = (r / "timeline.csv").read_text().splitlines()
+        assert len(timeline) >= 2, r.name
+        curriculum = r.name.split("curriculum=")[1].split(",")[0]
+        first_stages.setdefault(curriculum, set()).add(timeline[1].split(",")[1])
+    assert set(first_stages) == {"none", "location_only", "speed_only", "sds"}
+    assert first_stages["sds"] == {"01_hold"}  # each job trained its own curriculum
+    assert len({next(iter(v)) for v in first_stages.values()}) == 4
