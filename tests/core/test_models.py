@@ -11,6 +11,7 @@ from curriculum_rl.models.policy import LOG_PROB_KEY, SequenceCritic, loss_actor
 from curriculum_rl.models.recurrent import (
     RecurrentActor,
     RecurrentCritic,
+    RecurrentTrunk,
     gaussian_log_prob,
     length_buckets,
     segment_layout,
@@ -157,3 +158,18 @@ def test_reward_scaler_follows_the_discounted_return():
         ref.update(torch.tensor(returns[t], dtype=torch.float64))
         std = float((ref.var + 1e-8).sqrt())
         torch.testing.assert_close(scaled[:, t], reward[:, t] / std)
+
+
+@pytest.mark.parametrize("layers", [1, 2])
+def test_step_mode_lstm_cells_equal_one_nn_lstm_step(layers):
+    torch.manual_seed(0)
+    trunk = RecurrentTrunk(RunningMeanStd(5), 5, 16, (8,), lstm_layers=layers)
+    obs, h, c = torch.randn(4, 5), torch.randn(4, layers, 16), torch.randn(4, layers, 16)
+    is_init = torch.tensor([False, True, False, False])
+    out, h1, c1 = trunk.lstm_step(obs, h, c, is_init)
+    keep = (~is_init).to(h.dtype).view(-1, 1, 1)
+    state = tuple((s * keep).transpose(0, 1).contiguous() for s in (h, c))
+    ref, (ref_h, ref_c) = trunk.lstm(trunk.obs_norm.normalize(obs).unsqueeze(1), state)
+    torch.testing.assert_close(out, ref[:, 0], rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(h1, ref_h.transpose(0, 1), rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(c1, ref_c.transpose(0, 1), rtol=1e-5, atol=1e-6)
