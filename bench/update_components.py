@@ -37,7 +37,7 @@ from tensordict import TensorDict
 
 from curriculum_rl.models import recurrent
 from curriculum_rl.models.normalization import RunningMeanStd
-from curriculum_rl.models.policy import LOG_PROB_KEY, CollectorPolicy
+from curriculum_rl.models.policy import CollectorPolicy
 from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic, RecurrentTrunk
 from curriculum_rl.train.ppo import PPO
 
@@ -84,8 +84,10 @@ def make_batch(mean_length: float, seed: int) -> tuple[TensorDict, RecurrentActo
     batch = torch.stack(steps, dim=1)
     batch.set("advantage", torch.randn(NUM_ENVS, STEPS, 1, generator=g))
     batch.set("value_target", torch.randn(NUM_ENVS, STEPS, 1, generator=g))
-    batch.set(LOG_PROB_KEY, batch.get(LOG_PROB_KEY).detach())
     return batch, actor, critic
+
+
+ORIGINAL_SEQUENCE = RecurrentTrunk.sequence
 
 
 def per_step_sequence(self: RecurrentTrunk, obs, h, c, is_init):  # noqa: ANN001, ANN202
@@ -103,9 +105,6 @@ def per_step_sequence(self: RecurrentTrunk, obs, h, c, is_init):  # noqa: ANN001
     return torch.stack(outs, dim=1)
 
 
-ORIGINAL_SEQUENCE = RecurrentTrunk.sequence
-
-
 @contextmanager
 def variant(name: str, ppo: PPO) -> Iterator[None]:
     """Undo one design choice for the duration of the block."""
@@ -115,10 +114,13 @@ def variant(name: str, ppo: PPO) -> Iterator[None]:
             recurrent._CALL_COST = 10**12
         elif name == "per-step loop":
             RecurrentTrunk.sequence = per_step_sequence
-        elif name == "Adam foreach":
-            ppo.optimizer = torch.optim.Adam(ppo.parameters, lr=2.5e-5, eps=1e-5, foreach=True)
-        elif name == "Adam for-loop":
-            ppo.optimizer = torch.optim.Adam(ppo.parameters, lr=2.5e-5, eps=1e-5, foreach=False)
+        elif name in ("Adam foreach", "Adam for-loop"):
+            ppo.optimizer = torch.optim.Adam(
+                ppo.parameters,
+                lr=optimizer.defaults["lr"],
+                eps=optimizer.defaults["eps"],
+                foreach=name == "Adam foreach",
+            )
         yield
     finally:
         recurrent._CALL_COST, ppo.optimizer = cost, optimizer

@@ -111,19 +111,6 @@ def print_tasks() -> None:
             print(f"  variants: {', '.join(plugin.variants)}")
 
 
-def _resumed_run_dir(resume: str | None) -> Path | None:
-    """The run directory ``resume=`` names (the directory itself, or the one holding the named
-    checkpoint), so a resumed run continues in place unless ``run_dir=`` says otherwise."""
-    if not resume or resume == "auto":
-        return None
-    target = Path(resume)
-    if target.is_dir() and (target / "checkpoints").is_dir():
-        return target
-    if target.is_file() and target.parent.name == "checkpoints":
-        return target.parent.parent
-    return None
-
-
 def _run(cfg: Any) -> Any:
     from hydra.core.hydra_config import HydraConfig
 
@@ -134,8 +121,12 @@ def _run(cfg: Any) -> Any:
         return commands.show(cfg)
     run_dir = cfg.run_dir or HydraConfig.get().runtime.output_dir
     if mode == "train":
-        resumed_dir = None if cfg.run_dir else _resumed_run_dir(cfg.resume)
-        return commands.train_command(cfg, resumed_dir or Path(run_dir))
+        if not cfg.run_dir and cfg.resume and cfg.resume != "auto":
+            # A resumed run continues in the run directory it came from.
+            from curriculum_rl.train.checkpoint import run_dir_of
+
+            run_dir = run_dir_of(cfg.resume) or run_dir
+        return commands.train_command(cfg, Path(run_dir))
     if mode == "eval":
         return commands.evaluate_command(cfg, Path(run_dir))
     raise ConfigError(f"mode={mode!r}; choices: train, show, eval")

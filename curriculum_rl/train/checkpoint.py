@@ -95,6 +95,13 @@ def resolve_checkpoint(target: str | os.PathLike[str]) -> Path:
     return path
 
 
+def run_dir_of(target: str | os.PathLike[str]) -> Path | None:
+    """The run directory whose ``checkpoints/`` holds the checkpoint ``target`` names (a file
+    or a run directory, as :func:`resolve_checkpoint` reads it); ``None`` for a loose file."""
+    path = resolve_checkpoint(target)
+    return path.parent.parent if path.parent.name == "checkpoints" else None
+
+
 def load_checkpoint(target: str | os.PathLike[str]) -> tuple[Path, dict[str, Any]]:
     """Read a checkpoint; a missing, truncated or foreign file raises :class:`CheckpointError`."""
     path = resolve_checkpoint(target)
