@@ -9,10 +9,10 @@ observation block (the fingertip positions of reach) and in their reward and fai
 
 * the ``BatchedEnv`` protocol, episode bookkeeping and instability handling of
   :class:`~curriculum_rl_tasks.hand_env.HandTaskEnv` (Baoding's semantics);
-* stepping ``frame_skip`` substeps per control step on the batch's thread pool, ordered so that
-  the post-step kinematics come for free (:meth:`FreeHandEnv._step_one`); the post-step state
-  (qpos, qvel, act, and what the task needs besides) is copied out by the worker right after its
-  physics;
+* stepping ``frame_skip`` substeps per control step on the batch's thread pool with
+  ``MujocoBatch``'s split step, so the post-step kinematics come for free (MyoSuite runs a whole
+  ``mj_forward``); the post-step state (qpos, qvel, act, and the fingertips or muscle state the
+  task needs besides) is copied out by the worker right after its physics;
 * observation ``[head, hand_qvel_dt, *task blocks, error, act]`` (``head`` = the 23 joint angles,
   or with ``observation="proprio"`` the 39 muscle lengths, velocities and forces), float32;
 * termination on the task's failure condition or a physics instability (the error then keeps
@@ -31,8 +31,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from curriculum_rl.envs.mujoco_batch import is_unstable
-from curriculum_rl_tasks import myohand
+from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.hand_env import (
     NJ,
     NU,
@@ -162,6 +161,7 @@ class FreeHandEnv(HandTaskEnv):
     task_blocks: tuple[tuple[str, int], ...] = ()
     needs_tips = False
     draw_size = 0
+    split_step = True  # the post-step kinematics (fingertips) for free
     metric_names: tuple[str, ...] = ("solved_fraction", "error", "effort")
 
     def __init__(
@@ -172,7 +172,6 @@ class FreeHandEnv(HandTaskEnv):
         self.error_norm = np.zeros(n)  # the last step's error norm
         self.tips = np.zeros((n, 3 * NTIP))
         self._tips3 = self.tips.reshape(n, NTIP, 3)  # a view, for np.take(out=...)
-        self._unstable = np.zeros(n, dtype=bool)
         self._tip_site = scene.tip_site
         self._scratch: mujoco.MjData | None = None
         self._setup(n, params, config, seed, scene.model, self.obs_layout(config.observation))
@@ -257,61 +256,27 @@ class FreeHandEnv(HandTaskEnv):
         # depends on branches (and one generator call is cheaper than many).
         u = self.rngs[i].random(self.draw_size)
         self.sim.reset_data(i)
-        m, d = self.sim.models[i], self.sim.datas[i]
-        d.qpos[:NJ] = self._draw(i, params, u)
-        mujoco.mj_step1(m, d)  # the post-reset state, as _step_one leaves every step
-        self._gather(i, m, d)
+        self.sim.datas[i].qpos[:NJ] = self._draw(i, params, u)
+        self._capture(i)
         self.error_norm[i] = np.linalg.norm(self._error(np.array([i]))[0])
 
     def _reset_obs(self, idx: np.ndarray) -> None:
         self._write_obs(idx, self._error(idx))
 
-    def _physics(self, idx: np.ndarray) -> np.ndarray:
-        self._unstable[idx] = False
-        self.sim.map(self._step_one, idx)
-        return self._unstable[idx]
-
-    def _step_one(self, i: int) -> None:
-        """One control step of env ``i`` (worker thread), leaving the post-step state computed.
-
-        ``mj_step2 · mj_step x (frame_skip - 1) · mj_step1`` runs the same substeps as
-        ``mj_step(m, d, frame_skip)`` (bit-identical for the Euler integrator, tested); each
-        substep's ``mj_step1`` part (kinematics, tendons, velocities) is done at the end of the
-        previous one instead, so after the last substep the positions the observation needs
-        (fingertips, muscle lengths) are those of the final state at no extra cost, where
-        MyoSuite runs a whole ``mj_forward``. :meth:`_reset_one` runs the first ``mj_step1``.
-        """
-        m, d = self.sim.models[i], self.sim.datas[i]
-        d.ctrl[:] = self._ctrl[i]
-        mujoco.mj_step2(m, d)
-        if self.frame_skip > 1:
-            mujoco.mj_step(m, d, self.frame_skip - 1)
-        mujoco.mj_step1(m, d)
-        if is_unstable(d, check_finite=False):
-            self._unstable[i] = True
-        self._gather(i, m, d)
+    def _gathers(self) -> bool:
+        return self._proprio or self.needs_tips
 
     def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        """Copy what the observation needs out of env ``i``'s data (after ``mj_step1``)."""
+        """Copy the muscle state or fingertips out of env ``i``'s data (after ``mj_step1``)."""
         if self._proprio:
-            # Lengths and velocities are current after mj_step1; forces need the actuation
-            # stage (with the step's controls; mj_step2 recomputes it with the next ones).
-            mujoco.mj_fwdActuation(m, d)
-            self.muscle[i, 0] = d.actuator_length
-            self.muscle[i, 1] = d.actuator_velocity
-            self.muscle[i, 2] = d.actuator_force
+            # Forces with the step's controls (mj_step2 recomputes them with the next ones).
+            objects.read_muscles(m, d, self.muscle[i], after_step1=True)
         if self.needs_tips:
             np.take(d.site_xpos, self._tip_site, axis=0, out=self._tips3[i])
-        self.qpos[i] = d.qpos
-        self.qvel[i] = d.qvel
-        self.act[i] = d.act
 
     def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
         # Plain slices when every env ran (the usual case): no fancy-index copies.
         sel = slice(None) if idx.size == self.num_envs else idx
-        unstable = (
-            unstable | ~np.isfinite(self.qpos[sel]).all(1) | ~np.isfinite(self.qvel[sel]).all(1)
-        )
         err = self._error(sel)
         dist = np.sqrt(np.einsum("ij,ij->i", err, err))
         act_norm = self._act_norm(sel)

@@ -184,6 +184,7 @@ class HandTaskEnv:
         nterms = len(self.reward_terms)
         self.weights = np.zeros((n, nterms))
         # Episode progress.
+        self._every_env = np.arange(n)
         self.counter = np.zeros(n, dtype=np.int64)
         self.episode_return = np.zeros(n)
         self.solved_steps = np.zeros(n)
@@ -194,10 +195,8 @@ class HandTaskEnv:
         self.done = np.ones(n, dtype=bool)
         self.terminated = np.zeros(n, dtype=bool)
         self.truncated = np.zeros(n, dtype=bool)
-        # Post-step buffers filled by the physics workers.
-        self.qpos = np.zeros((n, model.nq))
-        self.qvel = np.zeros((n, model.nv))
-        self.act = np.zeros((n, model.na))
+        # The post-step state the physics workers copy out (views of the batch's state rows).
+        self.qpos, self.qvel, self.act = self.sim.qpos, self.sim.qvel, self.sim.act
         self.muscle = np.zeros((n, 3, NU)) if self._proprio else None
         self.obs = np.zeros((n, self.observation_size), dtype=np.float32)
         self._ctrl = np.zeros((n, NU))
@@ -228,14 +227,17 @@ class HandTaskEnv:
     def step(self, action: np.ndarray) -> StepResult:
         """Advance every running env by one control step (``frame_skip`` physics substeps)."""
         n = self.num_envs
-        action = np.asarray(action, dtype=np.float64).reshape(n, NU)
-        muscle_ctrl(action, self.config.action_mapping, out=self._ctrl)
-        idx = np.flatnonzero(~self.done)
+        muscle_ctrl(np.reshape(action, (n, NU)), self.config.action_mapping, out=self._ctrl)
+        running = ~self.done
+        if running.all():  # the usual case: plain slices, no index copies
+            idx, sel = self._every_env, slice(None)
+        else:
+            idx = sel = np.flatnonzero(running)
         reward = np.zeros(n, dtype=np.float32)
         if idx.size:
             unstable = self._physics(idx)
-            self.counter[idx] += 1
-            reward[idx] = self._advance(idx, unstable)
+            self.counter[sel] += 1
+            reward[sel] = self._advance(idx, unstable)
         episode = {
             EPISODE_RETURN: self.episode_return.copy(),
             EPISODE_LENGTH: self.counter.astype(np.float64),
@@ -273,13 +275,30 @@ class HandTaskEnv:
         raise NotImplementedError
 
     def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        """Post-physics (worker thread): copy what the observation needs out of env ``i``."""
-        raise NotImplementedError
+        """Post-physics (worker thread): copy what the observation needs out of env ``i``
+        beyond qpos, qvel and act (which :attr:`sim` captures); only called where
+        :meth:`_gathers` is true."""
+
+    def _gathers(self) -> bool:
+        """Whether :meth:`_gather` has anything to do after each step (else it is skipped)."""
+        return self._proprio
+
+    # Step with MujocoBatch's split step (post-step kinematics computed; see MujocoBatch.step).
+    split_step = False
+
+    def _capture(self, i: int) -> None:
+        """After setting env ``i``'s start state: capture its state rows and gather."""
+        m, d = self.sim.models[i], self.sim.datas[i]
+        if self.split_step:
+            mujoco.mj_step1(m, d)  # the post-reset state, as every split step leaves it
+        self.sim.capture(i)
+        self._gather(i, m, d)
 
     def _physics(self, idx: np.ndarray) -> np.ndarray:
         """Step the envs ``idx`` (gathering their state); return their ``unstable`` flags."""
-        unstable = self.sim.step(self._ctrl, self.frame_skip, idx, self._gather, check_finite=False)
-        return unstable[idx]
+        after = self._gather if self._gathers() else None
+        unstable = self.sim.step(self._ctrl, self.frame_skip, idx, after, split=self.split_step)
+        return unstable if idx.size == self.num_envs else unstable[idx]
 
     def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
         """Reward, termination, bookkeeping (:meth:`_finish_step`) and observations of the

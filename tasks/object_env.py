@@ -14,9 +14,10 @@ subclass supplies the scene and four hooks:
   envs whose step was good;
 * :meth:`~ObjectTaskEnv._episode_metrics`: the task's metrics beyond the common ones.
 
-Every step the workers copy ``qpos``, ``qvel`` and ``act`` of each stepped env (and, for the
-``proprio`` observation, muscle length/velocity/force at the post-step state); the object tasks
-compute their object's pose from its joints in closed form, so no ``mj_kinematics`` is needed.
+Every step the batch captures ``qpos``, ``qvel`` and ``act`` of each stepped env (for the
+``proprio`` observation the workers also read muscle length, velocity and force at the post-step
+state); the object tasks compute their object's pose from its joints in closed form, so no
+``mj_kinematics`` is needed.
 
 Also here: :class:`ObjectEnvConfig` (the run-wide options, with the object's hinge armature),
 :class:`ObjectParams` (what the tasks' params classes share) and :func:`render_object_env`.
@@ -120,6 +121,7 @@ class ObjectTaskEnv(HandTaskEnv):
         model: mujoco.MjModel,
         layouts: dict[str, dict[str, slice]],
     ) -> None:
+        self._weights_of: Any = None  # the params whose reward weights _weights holds
         self._setup(num_envs, params, config, seed, model, layouts[config.observation])
 
     # -------------------------------------------------------------------------- task hooks
@@ -170,29 +172,26 @@ class ObjectTaskEnv(HandTaskEnv):
         )
 
     def _reset_one(self, i: int, params: Any) -> None:
-        self.weights[i] = params.weights
+        if params is not self._weights_of:  # once per params object
+            self._weights_of, self._weights = params, np.array(params.weights, dtype=np.float64)
+        self.weights[i] = self._weights
         # One draw of all uniforms in a fixed layout, whatever the params: the stream never
         # depends on branches, and one generator call is far cheaper than many.
         self._start_episode(i, params, self.rngs[i].random(self.uniforms))
-        self._gather(i, self.sim.models[i], self.sim.datas[i])
+        self._capture(i)
 
     def _reset_obs(self, idx: np.ndarray) -> None:
         *_, context = self._evaluate(idx)
         self._commit(idx, context)
 
     def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        """Post-physics (worker thread): copy what the observation needs."""
+        """Post-physics (worker thread, ``proprio`` only): the muscle state."""
         if self._proprio:
             objects.read_muscles(m, d, self.muscle[i])
-        self.qpos[i] = d.qpos
-        self.qvel[i] = d.qvel
-        self.act[i] = d.act
 
     def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
         # Plain slices when every env ran (the usual case): no fancy-index copies.
         sel = slice(None) if idx.size == self.num_envs else idx
-        # A NaN or inf anywhere in a row makes its sum non-finite.
-        unstable = unstable | ~np.isfinite(self.qpos[sel].sum(1) + self.qvel[sel].sum(1))
         terms, solved, dropped, act_norm, context = self._evaluate(sel)
         if unstable.any():  # an unstable step earns nothing (all terms 0)
             terms[unstable] = 0.0

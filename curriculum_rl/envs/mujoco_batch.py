@@ -6,8 +6,11 @@ pieces every such task needs, so task modules only describe their scene, observa
 * :class:`MujocoBatch` -- per-env data and per-env models (copied on first write, since a
   MyoHand model holds ~50 MB of meshes and only geometry randomisation needs a private copy),
   stepped ``N x nstep`` substeps on a persistent thread pool. ``mujoco.mj_step`` releases the
-  GIL, so threads scale on the physics; a per-env callback run in the same worker gathers what
-  the observation needs while the data is hot in cache.
+  GIL, so threads scale on the physics. Each worker copies its env's post-step time, qpos,
+  qvel and act into one row of :attr:`MujocoBatch.state` with a single ``mj_getState`` call,
+  and instability is judged on those rows with array operations afterwards, so the per-env
+  Python between two ``mj_step`` calls is a handful of attribute reads; an optional per-env
+  callback gathers whatever else the observation needs while the data is hot in cache.
 * :func:`muscle_ctrl` -- the action -> muscle-excitation maps (MyoSuite's sigmoid, or linear).
 * :func:`is_unstable` -- MuJoCo's instability verdict for one env (warning counters, non-finite
   state), which a batched env turns into ``terminated=True`` and ``episode["unstable"]=1``.
@@ -34,6 +37,14 @@ import numpy as np
 
 MUSCLE_ACTION_MAPPINGS = ("sigmoid", "linear")
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+_CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
+# What every worker copies out of its env after stepping, in this order: time, qpos, qvel, act.
+GATHERED_STATE = int(
+    mujoco.mjtState.mjSTATE_TIME
+    | mujoco.mjtState.mjSTATE_QPOS
+    | mujoco.mjtState.mjSTATE_QVEL
+    | mujoco.mjtState.mjSTATE_ACT
+)
 
 # Warnings after which MuJoCo's state is not trustworthy (it resets the data on them itself).
 UNSTABLE_WARNINGS = (
@@ -164,6 +175,10 @@ class MujocoBatch:
     it). :meth:`writable_model` gives env ``i`` its own deep copy the first time it needs to
     change the model (geometry/mass randomisation); after that ``models[i]`` is private.
 
+    :attr:`state` (``[N, 1 + nq + nv + na]``) holds every env's time, qpos, qvel and act as of
+    its last :meth:`step` or :meth:`capture`; :attr:`time`, :attr:`qpos`, :attr:`qvel` and
+    :attr:`act` are views of its columns, so task code reads the whole batch without copies.
+
     Args:
         model: the compiled model (copied once; the caller's object is never written).
         num_envs: number of simulators.
@@ -185,11 +200,19 @@ class MujocoBatch:
         # controls and applied forces): what reset_data restores.
         self._reset_state = np.zeros(mujoco.mj_stateSize(self.base_model, _INTEGRATION))
         mujoco.mj_getState(self.base_model, self.datas[0], self._reset_state, _INTEGRATION)
-        self.unstable = np.zeros(num_envs, dtype=bool)
+        m = self.base_model
+        self.state = np.zeros((num_envs, mujoco.mj_stateSize(m, GATHERED_STATE)))
+        self.time = self.state[:, 0]
+        self.qpos = self.state[:, 1 : 1 + m.nq]
+        self.qvel = self.state[:, 1 + m.nq : 1 + m.nq + m.nv]
+        self.act = self.state[:, 1 + m.nq + m.nv :]
+        for i in range(num_envs):
+            self.capture(i)
+        self._all = list(range(num_envs))
         self._ctrl: np.ndarray | None = None
         self._nstep = 1
+        self._split = False
         self._after: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None
-        self._check_finite = True
 
     def reset_data(self, i: int) -> None:
         """Reset env ``i``'s data for stepping: like ``mj_resetData``, but ~20x cheaper.
@@ -197,11 +220,16 @@ class MujocoBatch:
         ``mj_resetData`` clears the whole ~0.5 MB data buffer (~0.1 ms when it is not in cache,
         as after stepping other envs); everything ``mj_step`` reads besides the integration
         state is recomputed from it at the start of the step, so restoring that state (and the
-        warning counters) gives bit-identical trajectories (tested).
+        warning counters) gives bit-identical trajectories (tested). Call :meth:`capture` once
+        the start state is set.
         """
         d = self.datas[i]
         mujoco.mj_setState(self.models[i], d, self._reset_state, _INTEGRATION)
         d.warning.number[:] = 0
+
+    def capture(self, i: int) -> None:
+        """Copy env ``i``'s time, qpos, qvel and act into its row of :attr:`state`."""
+        mujoco.mj_getState(self.models[i], self.datas[i], self.state[i], GATHERED_STATE)
 
     def writable_model(self, i: int) -> mujoco.MjModel:
         """Env ``i``'s own model, deep-copied from the shared one on first use."""
@@ -213,39 +241,74 @@ class MujocoBatch:
         self,
         ctrl: np.ndarray,
         nstep: int,
-        indices: Sequence[int] | None = None,
+        indices: Sequence[int] | np.ndarray | None = None,
         after_step: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None,
         check_finite: bool = True,
+        split: bool = False,
     ) -> np.ndarray:
         """Set ``ctrl[i]`` and advance env ``i`` by ``nstep`` substeps, for each index.
 
         Args:
-            ctrl: ``[N, nu]`` controls (rows of envs not in ``indices`` are ignored).
-            nstep: substeps per env (``mj_step(m, d, nstep)``).
+            ctrl: ``[N, nu]`` float64 C-contiguous controls (rows of envs not in ``indices``
+                are ignored).
+            nstep: substeps per env.
             indices: envs to step (default all).
             after_step: optional ``after_step(i, model, data)`` run in the worker thread right
-                after env ``i``'s physics (e.g. ``mj_kinematics`` and copying observation
-                quantities into batch arrays); it runs with the GIL, so keep it short.
-            check_finite: also test the state for NaN/inf (see :func:`is_unstable`).
+                after env ``i``'s physics and :meth:`capture` (e.g. copying site positions into
+                batch arrays); it runs with the GIL, so keep it short.
+            check_finite: also count a NaN or inf in a stepped env's :attr:`state` row as
+                unstable (MuJoCo only checks qpos, qvel and qacc, and resets the data).
+            split: step as ``mj_step2 · mj_step x (nstep - 1) · mj_step1``: the same substeps as
+                ``mj_step(m, d, nstep)`` (bit-identical for the Euler integrator), but each
+                substep's position/velocity stage runs at the end of the previous one, so the
+                data's kinematics (``xpos``, ``site_xpos``, tendon and actuator lengths) are
+                those of the post-step state at no extra cost. The data must have had
+                ``mj_step1`` run on its current state (after a reset, say) before the first such
+                step.
 
         Returns:
             ``unstable``: ``[N]`` bool, true for stepped envs whose physics went unstable in this
-            call (see :func:`is_unstable`); false elsewhere. ``after_step`` still runs for them.
+            call; false elsewhere. ``after_step`` still runs for them.
+
+        Instability is what MuJoCo itself flags (BADQPOS, BADQVEL or BADQACC): on those it
+        resets the data, which sets its time back to 0, so a stepped env whose time did not
+        advance by ``nstep`` timesteps went unstable. An env that started the step at time 0
+        (its episode's first step) cannot be judged that way; its warning counters are read.
         """
-        self._ctrl, self._nstep, self._after = ctrl, int(nstep), after_step
-        self._check_finite = check_finite
-        self.unstable[:] = False
-        idx = range(self.num_envs) if indices is None else indices
-        self.pool.map(self._step_one, idx)
+        n = self.num_envs
+        if indices is None or len(indices) == n:
+            rows: slice | np.ndarray = slice(None)  # every env: plain views, no index copies
+            order = self._all
+        else:
+            rows = np.asarray(indices, dtype=np.intp)
+            order = rows.tolist()
+        t_next = self.time[rows] + (nstep - 0.5) * self.base_model.opt.timestep
+        self._ctrl, self._nstep, self._after, self._split = ctrl, int(nstep), after_step, split
+        self.pool.map(self._step_one, order)
         self._ctrl = self._after = None
-        return self.unstable.copy()
+        bad = self.time[rows] < t_next
+        if check_finite:  # a NaN or inf anywhere in a row makes its sum non-finite
+            bad |= ~np.isfinite(self.state[rows].sum(1))
+        # Envs that started the step at time 0 are judged by their warning counters instead.
+        for k in np.flatnonzero(t_next < nstep * self.base_model.opt.timestep).tolist():
+            bad[k] |= is_unstable(self.datas[order[k]], check_finite=False)
+        if isinstance(rows, slice):
+            return bad
+        unstable = np.zeros(n, dtype=bool)
+        unstable[rows] = bad
+        return unstable
 
     def _step_one(self, i: int) -> None:
         m, d = self.models[i], self.datas[i]
-        d.ctrl[:] = self._ctrl[i]
-        mujoco.mj_step(m, d, self._nstep)
-        if is_unstable(d, self._check_finite):
-            self.unstable[i] = True
+        mujoco.mj_setState(m, d, self._ctrl[i], _CTRL)
+        if self._split:
+            mujoco.mj_step2(m, d)
+            if self._nstep > 1:
+                mujoco.mj_step(m, d, self._nstep - 1)
+            mujoco.mj_step1(m, d)
+        else:
+            mujoco.mj_step(m, d, self._nstep)
+        mujoco.mj_getState(m, d, self.state[i], GATHERED_STATE)
         if self._after is not None:
             self._after(i, m, d)
 

@@ -15,8 +15,9 @@ array operations. Semantics (MyoSuite's ``baoding.py`` unless stated):
 * Observation (``joints``, 86) of step ``k``: the post-physics state -- hand qpos, ball centres,
   ball linear velocities times dt, target positions (the step's targets on the moved hand), the
   target-ball errors and the muscle activations, all in world frame. MyoSuite gets the same
-  numbers from an extra ``mj_forward`` after ``mj_step``; here ``mj_kinematics`` suffices, since
-  everything but the target positions is read from the state itself. See :data:`OBS_LAYOUT`.
+  numbers from an extra ``mj_forward`` after ``mj_step``; here everything but the target
+  positions is read from the state itself, and the targets' frame comes from ``MujocoBatch``'s
+  split step (post-step kinematics at no extra cost). See :data:`OBS_LAYOUT`.
 * Reward ``sum_k w_k r_k`` with ``pos_dist_i = -d_i``, ``alive = not fallen``,
   ``solved = (d1 < eps)(d2 < eps)(not fallen)``, ``act_reg = -||act|| / 39``.
 * Termination when a ball's centre is below the drop threshold (or the physics is unstable);
@@ -34,6 +35,7 @@ episode statistics again.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -85,6 +87,18 @@ _U_FINGERS = _U_THUMB + _THUMB_NOISE_JOINTS.size
 _U_SIZE = _U_FINGERS + _FINGER_FLEXION_JOINTS.size
 
 
+@dataclass(frozen=True)
+class _DrawPlan:
+    """What each reset needs of one params object, as arrays: ``U(low, low + span)`` of
+    (x radius, y radius, period, mass 1, mass 2, radius 1, radius 2), the friction deltas and
+    the reward weights."""
+
+    low: np.ndarray
+    span: np.ndarray
+    friction_delta: np.ndarray
+    weights: np.ndarray
+
+
 class BaodingEnv(HandTaskEnv):
     """``num_envs`` Baoding-balls simulators stepped together (a ``BatchedEnv``).
 
@@ -100,6 +114,7 @@ class BaodingEnv(HandTaskEnv):
     params_type = BaodingParams
     has_conditions = True
     condition_names = CONDITION_NAMES
+    split_step = True  # the post-step kinematics (the targets' frame) for free
 
     def __init__(
         self,
@@ -127,6 +142,7 @@ class BaodingEnv(HandTaskEnv):
         self.target_local = np.zeros((n, 2, 3))  # this step's targets in the trapezium frame
         self.trap_pos = np.zeros((n, 3))  # post-step pose of the targets' frame
         self.trap_mat = np.zeros((n, 9))
+        self._plan: tuple[BaodingParams, _DrawPlan] | None = None
         self._b_qpos = [slice(a, a + 3) for a in self.scene.ball_qpos]
         self._b_qvel = [slice(a, a + 3) for a in self.scene.ball_qvel]
 
@@ -171,14 +187,16 @@ class BaodingEnv(HandTaskEnv):
         code = min(int(3.0 * u[_U_TASK]), 2) if p.task == "random" else _TASK_CODE[p.task]
         rsi = u[_U_RSI] < p.rsi_probability
         overlap = u[_U_OVERLAP] < p.overlap_probability
-        x_r = objects.scale(u[_U_XR], p.x_radius)
-        y_r = objects.scale(u[_U_YR], p.y_radius)
-        period = objects.scale(u[_U_PERIOD], period_range(p.period))
-        mass = [objects.scale(u[_U_MASS + b], p.ball_mass) for b in range(2)]
-        radius = [objects.scale(u[_U_RADIUS + b], p.ball_radius) for b in range(2)]
-        delta = np.asarray(p.ball_friction_delta)
-        fric_u = 2.0 * u[_U_FRICTION : _U_FRICTION + 6].reshape(2, 3) - 1.0
-        friction = NOMINAL_BALL_FRICTION + delta * fric_u
+        plan = self._draw_plan(p)
+        # U(lo, hi) of ellipse radii, period, masses and radii (exactly lo where lo == hi).
+        values = plan.low + plan.span * u[_U_XR : _U_RADIUS + 2]
+        x_r, y_r, period = values[0], values[1], values[2]
+        phys = np.empty((2, 5))
+        phys[:, 0] = values[5:7]
+        phys[:, 1] = values[3:5]
+        phys[:, 2:] = NOMINAL_BALL_FRICTION + plan.friction_delta * (
+            2.0 * u[_U_FRICTION : _U_FRICTION + 6].reshape(2, 3) - 1.0
+        )
         thumb_noise = 2.0 * u[_U_THUMB : _U_THUMB + _THUMB_NOISE_JOINTS.size] - 1.0
         finger_noise = u[_U_FINGERS : _U_FINGERS + _FINGER_FLEXION_JOINTS.size]
 
@@ -197,19 +215,12 @@ class BaodingEnv(HandTaskEnv):
         self.period[i] = period
         self.drop_threshold[i] = p.drop_threshold
         self.success_radius[i] = p.success_radius
-        self.weights[i] = (
-            p.weight_pos_dist_1,
-            p.weight_pos_dist_2,
-            p.weight_alive,
-            p.weight_solved,
-            p.weight_act_reg,
-        )
+        self.weights[i] = plan.weights
 
-        phys = np.column_stack([radius, mass, friction])
-        if not np.array_equal(phys, self.ball_physics[i]):
+        if (phys != self.ball_physics[i]).any():
             own = self.sim.writable_model(i)
             for b in range(2):
-                if not np.array_equal(phys[b], self.ball_physics[i, b]):
+                if (phys[b] != self.ball_physics[i, b]).any():
                     scene_lib.set_ball_physics(own, self.scene, b, *phys[b, :2], phys[b, 2:])
             self.ball_physics[i] = phys
         m, d = self.sim.models[i], self.sim.datas[i]
@@ -220,10 +231,30 @@ class BaodingEnv(HandTaskEnv):
         q[_FINGER_FLEXION_JOINTS] += math.radians(30.0) * n * finger_noise
         d.qpos[:NJ] = q
         self._place_targets(np.array([i]), _ZERO_COUNTER)
-        mujoco.mj_kinematics(m, d)
         if rsi:
+            mujoco.mj_kinematics(m, d)
             self._balls_on_targets(i, m, d)
-        self._gather(i, m, d, kinematics=False)
+        self._capture(i)
+
+    def _draw_plan(self, p: BaodingParams) -> _DrawPlan:
+        """The per-reset constants of ``p`` (computed once per params object)."""
+        if self._plan is None or self._plan[0] is not p:
+            ranges = (p.x_radius, p.y_radius, period_range(p.period), p.ball_mass, p.ball_mass)
+            ranges += (p.ball_radius, p.ball_radius)
+            low = np.array([r[0] for r in ranges], dtype=np.float64)
+            high = np.array([r[1] for r in ranges], dtype=np.float64)
+            span = np.zeros_like(low)  # 0 where low == high (a static period: inf, inf)
+            np.subtract(high, low, out=span, where=high != low)
+            weights = (p.weight_pos_dist_1, p.weight_pos_dist_2, p.weight_alive)
+            weights += (p.weight_solved, p.weight_act_reg)
+            plan = _DrawPlan(
+                low=low,
+                span=span,
+                friction_delta=np.asarray(p.ball_friction_delta, dtype=np.float64),
+                weights=np.array(weights, dtype=np.float64),
+            )
+            self._plan = (p, plan)
+        return self._plan[1]
 
     def _balls_on_targets(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """RSI: put each ball at its target's (x, y), resting ``RSI_CLEARANCE`` above the hand."""
@@ -231,7 +262,6 @@ class BaodingEnv(HandTaskEnv):
         targets = d.xpos[trap] + self.target_local[i] @ d.xmat[trap].reshape(3, 3).T
         for b in range(2):
             scene_lib.place_above_hand(m, d, self.scene, b, targets[b, :2], targets[b, 2] + 0.1)
-        mujoco.mj_kinematics(m, d)
 
     def _place_targets(self, idx: np.ndarray, counter: np.ndarray) -> None:
         """Set the targets (trapezium frame) of envs ``idx`` for control-step ``counter``."""
@@ -251,16 +281,14 @@ class BaodingEnv(HandTaskEnv):
         model.site_pos[self.scene.target_site] = self.target_local[i]
         return model
 
-    def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData, kinematics: bool = True) -> None:
-        """Post-physics (worker thread): refresh positions and copy what the obs needs."""
+    def _gathers(self) -> bool:
+        return True
+
+    def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """Post-physics (worker thread): the targets' frame (and muscle state) of the post-step
+        state, which the split step leaves computed."""
         if self._proprio:
-            # Muscle length/velocity/force at the post-step state (mj_step's are one substep old).
-            objects.read_muscles(m, d, self.muscle[i])
-        elif kinematics:
-            mujoco.mj_kinematics(m, d)
-        self.qpos[i] = d.qpos
-        self.qvel[i] = d.qvel
-        self.act[i] = d.act
+            objects.read_muscles(m, d, self.muscle[i], after_step1=True)
         trap = self.scene.trapezium
         self.trap_pos[i] = d.xpos[trap]
         self.trap_mat[i] = d.xmat[trap]
@@ -269,9 +297,6 @@ class BaodingEnv(HandTaskEnv):
         """Reward, termination, episode bookkeeping and observations of the stepped envs ``idx``."""
         # Plain slices when every env ran (the usual case): no fancy-index copies.
         sel = slice(None) if idx.size == self.num_envs else idx
-        unstable = (
-            unstable | ~np.isfinite(self.qpos[sel]).all(1) | ~np.isfinite(self.qvel[sel]).all(1)
-        )
         ball1 = self.qpos[sel, self._b_qpos[0]]
         ball2 = self.qpos[sel, self._b_qpos[1]]
         targets = self._targets_world(sel)

@@ -108,3 +108,31 @@ def test_reset_data_matches_mj_reset_data() -> None:
     assert np.array_equal(batch.datas[0].qpos, reference.qpos)
     assert np.array_equal(batch.datas[0].qvel, reference.qvel)
     batch.close()
+
+
+def test_batch_state_rows_split_step_and_instability_after_the_first_step() -> None:
+    model = mujoco.MjModel.from_xml_string(XML)
+    batch = MujocoBatch(model, 3, num_threads=2)
+    reference = mujoco.MjData(batch.base_model)
+    for d in (*batch.datas, reference):
+        d.qvel[:] = (0.1, 0.2, 0.0, 0.3, -0.1, 0.2, 0.5, -0.4)
+    for i in range(3):
+        mujoco.mj_step1(batch.models[i], batch.datas[i])  # what a split step expects
+        batch.capture(i)
+    ctrl = np.array([[0.3, -0.2]] * 3)
+    reference.ctrl[:] = ctrl[0]
+    for _ in range(4):
+        assert not batch.step(ctrl, 5, split=True).any()
+        mujoco.mj_step(model, reference, 5)
+    d = batch.datas[0]
+    assert np.array_equal(d.qpos, reference.qpos) and np.array_equal(d.qvel, reference.qvel)
+    # The state rows are the data's time, qpos, qvel and act.
+    assert batch.time[0] == d.time == pytest.approx(20 * model.opt.timestep)
+    assert np.array_equal(batch.qpos[0], d.qpos) and np.array_equal(batch.qvel[0], d.qvel)
+    assert batch.act.shape == (3, 0)
+    # Mid-episode: MuJoCo resets a blown-up env (its time goes back), which the batch reports.
+    batch.datas[1].qvel[2] = np.inf
+    assert batch.step(ctrl, 5, [0, 1]).tolist() == [False, True, False]
+    assert batch.time[1] < batch.time[0]
+    assert batch.datas[1].warning[mujoco.mjtWarning.mjWARN_BADQVEL].number > 0
+    batch.close()
