@@ -241,12 +241,16 @@ def place_above_hand(
     top: float,
     clearance: float = RSI_CLEARANCE,
 ) -> None:
-    """Put ball ``ball`` at ``xy``, ``clearance`` above the nearest hand collision geom.
+    """Put ball ``ball`` at ``xy``, ``clearance`` (to 0.01 mm above) from the nearest hand collider.
 
     A ray cast down from height ``top`` gives the first guess (the surface under the centre);
-    the ball is then lifted (bisection on its height, to 0.01 mm) until its closest distance to
-    every hand collider is ``clearance``, since a neighbouring finger or the thumb can be closer
-    than the surface right below. ``data`` must hold the current kinematics; it is updated.
+    the ball is then lifted until its closest distance to every hand collider is ``clearance``,
+    since a neighbouring finger or the thumb can be closer than the surface right below. The
+    distance changes by at most as much as the height, so stepping up by the missing clearance
+    never passes the first height that has it, and reaches it in one or two steps where the
+    nearest surface is below the ball; a bisection takes over where that is slow. ``data`` must
+    hold the current kinematics; afterwards only the ball's qpos and geom position are new (run
+    ``mj_kinematics`` or ``mj_step1`` before reading anything else).
     """
     adr = int(scene.ball_qpos[ball])
     geom = int(scene.ball_geom[ball])
@@ -264,22 +268,27 @@ def place_above_hand(
     hand = np.asarray(scene.hand_geoms)
     reach = np.linalg.norm(data.geom_xpos[hand, :2] - np.asarray(xy[:2]), axis=1)
     rbound = model.geom_rbound[hand]
-    near = hand[(rbound == 0) | (reach - rbound - radius < 2.0 * clearance)]  # 0: unbounded
+    near = hand[(rbound == 0) | (reach - rbound - radius < 2.0 * clearance)].tolist()
     cap = 2.0 * clearance
+    # Moving the ball moves only its geom (the distances read geom_xpos): no kinematics pass.
+    offset = data.geom_xpos[geom] - data.xpos[model.geom_bodyid[geom]]
+    geom_xpos = data.geom_xpos[geom]
 
     def gap_at(z: float) -> float:
         data.qpos[adr : adr + 3] = (xy[0], xy[1], z)
-        mujoco.mj_kinematics(model, data)
+        geom_xpos[:] = data.qpos[adr : adr + 3] + offset
         return min(
-            (mujoco.mj_geomDistance(model, data, geom, int(h), cap, None) for h in near),
-            default=cap,
+            (mujoco.mj_geomDistance(model, data, geom, h, cap, None) for h in near), default=cap
         )
 
-    # The gap grows with height; bisect for the height where it equals the clearance.
     lo = surface + radius + clearance
     gap = gap_at(lo)
-    if gap >= clearance - 1e-5:
-        return
+    for _ in range(20):
+        if gap >= clearance:
+            return
+        lo += clearance + 1e-5 - gap
+        gap = gap_at(lo)
+    # Slow progress (the nearest collider beside the ball): bracket, then bisect.
     hi = lo + (clearance - gap)
     while gap_at(hi) < clearance:
         lo, hi = hi, hi + 2.0 * (hi - lo)

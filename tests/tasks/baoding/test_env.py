@@ -204,7 +204,7 @@ def test_rsi_puts_the_balls_on_the_targets(make_env) -> None:
         for b in env.scene.ball_geom:
             gap = min(mujoco.mj_geomDistance(m, d, int(b), int(h), 0.1, None)
                       for h in env.scene.hand_geoms)  # fmt: skip
-            assert gap == pytest.approx(0.005, abs=2e-4)
+            assert 0.005 - 1e-6 <= gap <= 0.005 + 2e-5  # the clearance, to 0.01 mm above
     for _ in range(3):
         result = env.step(np.full((6, 39), -1.0))
     assert not result.terminated.any()
