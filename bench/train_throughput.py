@@ -17,7 +17,10 @@ one invocation, and the ratios are computed from that same run:
 * **physics limit**: raw ``mj_step`` of the same 16 envs (first-stage params, uniform random
   actions) on both cores, the better of one process with a 2-thread pool and two processes with
   8 envs each, as control steps/s (mj_step/s ÷ frame skip), with resets at the random policy's
-  episode length; measured before, between and after the trainer runs, the median is used.
+  episode length.
+
+The machine's speed drifts over minutes, so both limits are measured right before and right
+after each setting's runs, and each setting's ratios use the means of its own two samples.
 
 Ours runs in two layouts: one process stepping 16 envs with a 2-thread physics pool, and two
 env worker processes (``MultiSyncCollector``) with 8 single-threaded envs each.
@@ -384,31 +387,33 @@ def main() -> None:
         }[kind]()
         return
     started = time.time()
-    # The machine's speed drifts over minutes: the physics limit is measured before, between
-    # and after the trainer runs, and the median is the limit every ratio uses.
+    # The machine's speed drifts over minutes: each setting's limits are measured right before
+    # and right after its runs, and their means are the limits its ratios use.
     samples = [physics_limit(300)[0]]
     rows = []
     for setting in args.settings:
-        limit = _child(["limit", setting, "30" if setting == "a" else "6"])
+        repeats = "30" if setting == "a" else "6"
+        before = _child(["limit", setting, repeats])
         ours = {
             f"ours {w}x{t}": _child(["ours", setting, str(args.batches), str(w), str(t)])
             for w, t in LAYOUTS
         }
         sb3 = {} if args.skip_sb3 else _child(["sb3", setting, "3"])
-        rows.append((setting, limit, ours, sb3))
+        after = _child(["limit", setting, repeats])
         samples.append(physics_limit(300)[0])
-    physics = statistics.median(samples)
-    print(
-        "physics limit: median of "
-        + ", ".join(f"{v:.0f}" for v in samples)
-        + f" = {physics:.0f} frames/s"
-    )
+        limit = {
+            k: statistics.mean([before.get(k, float("nan")), after.get(k, float("nan"))])
+            for k in ("update_fps", "ms_per_minibatch")
+        }
+        limit["samples"] = [before.get("update_fps", float("nan")), after.get("update_fps", 0.0)]
+        physics = statistics.mean(samples[-2:])
+        rows.append((setting, limit, ours, sb3, physics, samples[-2:]))
     print(
         f"\n{'':<4}{'':<12}{'collect':>9}{'update':>9}{'e2e':>9}{'peak GB':>9}"
         "   (ours WxT: W env worker processes x T physics threads; peak GB: resident memory of"
         " the measuring process and its workers)"
     )
-    for setting, limit, ours, sb3 in rows:
+    for setting, limit, ours, sb3, physics, around in rows:
         print(f"({setting}) {SETTINGS[setting]['label']}")
         for name, r in (*ours.items(), ("sb3", sb3)):
             if not r:
@@ -423,8 +428,10 @@ def main() -> None:
         u = limit.get("update_fps", float("nan"))
         bound = 1.0 / (1.0 / physics + 1.0 / u)
         print(
-            f"    limits: physics {physics:.0f}, update {u:.0f} frames/s "
-            f"({limit.get('ms_per_minibatch', 0):.1f} ms per minibatch), sequential bound "
+            f"    limits: physics {physics:.0f} (mean of {around[0]:.0f} before and "
+            f"{around[1]:.0f} after), update {u:.0f} frames/s (mean of "
+            f"{limit['samples'][0]:.0f} and {limit['samples'][1]:.0f}; "
+            f"{limit.get('ms_per_minibatch', 0):.1f} ms per minibatch), sequential bound "
             f"1/(1/physics + 1/update) {bound:.0f} frames/s"
         )
         for name, r in ours.items():
