@@ -158,6 +158,8 @@ class HandTaskEnv:
     metric_names: tuple[str, ...] = ()
     params_type: type = object
     has_conditions = False
+    # Step with MujocoBatch's split step (post-step kinematics computed; see MujocoBatch.step).
+    split_step = False
 
     def _setup(
         self,
@@ -282,9 +284,6 @@ class HandTaskEnv:
     def _gathers(self) -> bool:
         """Whether :meth:`_gather` has anything to do after each step (else it is skipped)."""
         return self._proprio
-
-    # Step with MujocoBatch's split step (post-step kinematics computed; see MujocoBatch.step).
-    split_step = False
 
     def _capture(self, i: int) -> None:
         """After setting env ``i``'s start state: capture its state rows and gather."""
