@@ -11,7 +11,8 @@ subclass supplies the scene and four hooks:
 * :meth:`~ObjectTaskEnv._evaluate`: reward terms, solved and dropped flags from the gathered
   post-step state (vectorised over envs), plus whatever the observation needs;
 * :meth:`~ObjectTaskEnv._commit`: observation rows (and any previous-step quantities) of the
-  envs whose step was good;
+  envs whose step was good (optionally :meth:`~ObjectTaskEnv._observe`: the observation's part
+  of :meth:`~ObjectTaskEnv._evaluate` alone, which resets use);
 * :meth:`~ObjectTaskEnv._episode_metrics`: the task's metrics beyond the common ones.
 
 Every step the batch captures ``qpos``, ``qvel`` and ``act`` of each stepped env (for the
@@ -138,6 +139,11 @@ class ObjectTaskEnv(HandTaskEnv):
         """
         raise NotImplementedError
 
+    def _observe(self, sel: Rows) -> tuple[np.ndarray, ...]:
+        """The ``context`` of envs ``sel`` alone (what a reset's observation needs); by default
+        from :meth:`_evaluate`, which a task may spare that way."""
+        return self._evaluate(sel)[-1]
+
     def _commit(self, rows: Rows, context: tuple[np.ndarray, ...]) -> None:
         """Write the observation rows ``rows`` (and previous-step state) from ``context``."""
         raise NotImplementedError
@@ -181,8 +187,7 @@ class ObjectTaskEnv(HandTaskEnv):
         self._capture(i)
 
     def _reset_obs(self, idx: np.ndarray) -> None:
-        *_, context = self._evaluate(idx)
-        self._commit(idx, context)
+        self._commit(idx, self._observe(idx))
 
     def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """Post-physics (worker thread, ``proprio`` only): the muscle state."""

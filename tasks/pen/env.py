@@ -156,7 +156,7 @@ class PenEnv(ObjectTaskEnv):
                 m, d, self._frame.pos, rot, scene_lib.RSI_CLEARANCE
             )
 
-    def _evaluate(self, sel: Rows) -> Evaluation:
+    def _observe(self, sel: Rows) -> tuple[np.ndarray, ...]:
         q = self.qpos[sel, self._obj_q]
         pos = self._frame.position(q)
         axis = self._frame.axis(q)
@@ -165,6 +165,11 @@ class PenEnv(ObjectTaskEnv):
         rot_err = axis - goal_axis
         pos_dist = np.sqrt(np.einsum("ij,ij->i", pos_err, pos_err))
         cos = np.einsum("ij,ij->i", axis, goal_axis)
+        return pos, axis, goal_axis, pos_err, rot_err, pos_dist, cos
+
+    def _evaluate(self, sel: Rows) -> Evaluation:
+        context = self._observe(sel)
+        *_, pos_dist, cos = context
         dropped = pos_dist > self.drop_threshold[sel]
         solved = (cos > self.solved_cosine[sel]) & ~dropped
         act_norm = self._act_norm(sel)
@@ -178,7 +183,6 @@ class PenEnv(ObjectTaskEnv):
         terms[:, _T["drop"]] = -dropped.astype(float)
         terms[:, _T["bonus"]] = ((cos > 0.9).astype(float) + 5.0 * (cos > 0.95)) * ~dropped
         terms[:, _T["solved"]] = solved
-        context = (pos, axis, goal_axis, pos_err, rot_err, pos_dist, cos)
         return terms, solved, dropped, act_norm, context
 
     def _commit(self, rows: Rows, context: tuple[np.ndarray, ...]) -> None:

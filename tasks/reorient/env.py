@@ -193,7 +193,7 @@ class ReorientEnv(ObjectTaskEnv):
         rot = objects.slerp(self.goal_mat[i], frame.rot, distance)
         self.start_lift[i] = self._place_rsi_start(m, d, pos, rot, scene_lib.RSI_CLEARANCE)
 
-    def _evaluate(self, sel: Rows) -> Evaluation:
+    def _observe(self, sel: Rows) -> tuple[np.ndarray, ...]:
         q = self.qpos[sel, self._obj_q]
         pos = self._frame.position(q)
         euler = self._frame.euler(q)
@@ -202,6 +202,11 @@ class ReorientEnv(ObjectTaskEnv):
         rot_err = goal_euler - euler
         pos_dist = np.sqrt(np.einsum("ij,ij->i", pos_err, pos_err))
         rot_dist = np.sqrt(np.einsum("ij,ij->i", rot_err, rot_err))
+        return pos, euler, goal_pos, goal_euler, pos_err, rot_err, pos_dist, rot_dist
+
+    def _evaluate(self, sel: Rows) -> Evaluation:
+        context = self._observe(sel)
+        *_, pos_dist, rot_dist = context
         pos_th = self.pos_threshold[sel]
         dropped = pos_dist > self.drop_threshold[sel]
         solved = (pos_dist < pos_th) & (rot_dist < self.rot_threshold[sel]) & ~dropped
@@ -216,7 +221,6 @@ class ReorientEnv(ObjectTaskEnv):
         terms[:, _T["bonus"]] = (pos_dist < 2.0 * pos_th).astype(float) + (pos_dist < pos_th)
         terms[:, _T["act_reg"]] = -act_norm
         terms[:, _T["penalty"]] = -dropped.astype(float)
-        context = (pos, euler, goal_pos, goal_euler, pos_err, rot_err, pos_dist, rot_dist)
         return terms, solved, dropped, act_norm, context
 
     def _commit(self, rows: Rows, context: tuple[np.ndarray, ...]) -> None:
