@@ -405,7 +405,7 @@ def main() -> None:
             k: statistics.mean([before.get(k, float("nan")), after.get(k, float("nan"))])
             for k in ("update_fps", "ms_per_minibatch")
         }
-        limit["samples"] = [before.get("update_fps", float("nan")), after.get("update_fps", 0.0)]
+        limit["samples"] = [r.get("update_fps", float("nan")) for r in (before, after)]
         physics = statistics.mean(samples[-2:])
         rows.append((setting, limit, ours, sb3, physics, samples[-2:]))
     print(

@@ -274,9 +274,7 @@ class FreeHandEnv(HandTaskEnv):
         if self.needs_tips:
             np.take(d.site_xpos, self._tip_site, axis=0, out=self._tips3[i])
 
-    def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
-        # Plain slices when every env ran (the usual case): no fancy-index copies.
-        sel = slice(None) if idx.size == self.num_envs else idx
+    def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
         err = self._error(sel)
         dist = np.sqrt(np.einsum("ij,ij->i", err, err))
         act_norm = self._act_norm(sel)

@@ -182,6 +182,8 @@ class HandTaskEnv:
         self.dt = config.frame_skip * model.opt.timestep
         self._proprio = config.observation == "proprio"
         self._pending = self._check_params(params)
+        self._constants_of: Any = None  # the params whose _build_constants _constants holds
+        self._constants: Any = None
         self.params: list[Any] = [self._pending] * n
         nterms = len(self.reward_terms)
         self.weights = np.zeros((n, nterms))
@@ -239,7 +241,7 @@ class HandTaskEnv:
         if idx.size:
             unstable = self._physics(idx)
             self.counter[sel] += 1
-            reward[sel] = self._advance(idx, unstable)
+            reward[sel] = self._advance(sel, unstable)
         episode = {
             EPISODE_RETURN: self.episode_return.copy(),
             EPISODE_LENGTH: self.counter.astype(np.float64),
@@ -299,9 +301,10 @@ class HandTaskEnv:
         unstable = self.sim.step(self._ctrl, self.frame_skip, idx, after, split=self.split_step)
         return unstable if idx.size == self.num_envs else unstable[idx]
 
-    def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
+    def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
         """Reward, termination, bookkeeping (:meth:`_finish_step`) and observations of the
-        stepped envs ``idx``; returns their rewards."""
+        stepped envs ``sel`` (a plain slice when every env ran, else their indices); returns
+        their rewards."""
         raise NotImplementedError
 
     def _episode_stats(self) -> dict[str, np.ndarray]:
@@ -309,6 +312,17 @@ class HandTaskEnv:
         raise NotImplementedError
 
     # ------------------------------------------------------------------------------ helpers
+
+    def _params_constants(self, params: Any) -> Any:
+        """What resets need of ``params`` (:meth:`_build_constants`), built once per params
+        object: every reset until the next ``set_params`` uses the same one."""
+        if self._constants_of is not params:
+            self._constants_of, self._constants = params, self._build_constants(params)
+        return self._constants
+
+    def _build_constants(self, params: Any) -> Any:
+        """The per-params constants a task's resets use (see :meth:`_params_constants`)."""
+        return None
 
     def _check_params(self, params: Any) -> Any:
         if not isinstance(params, self.params_type):

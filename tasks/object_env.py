@@ -122,7 +122,6 @@ class ObjectTaskEnv(HandTaskEnv):
         model: mujoco.MjModel,
         layouts: dict[str, dict[str, slice]],
     ) -> None:
-        self._weights_of: Any = None  # the params whose reward weights _weights holds
         self._setup(num_envs, params, config, seed, model, layouts[config.observation])
 
     # -------------------------------------------------------------------------- task hooks
@@ -178,13 +177,14 @@ class ObjectTaskEnv(HandTaskEnv):
         )
 
     def _reset_one(self, i: int, params: Any) -> None:
-        if params is not self._weights_of:  # once per params object
-            self._weights_of, self._weights = params, np.array(params.weights, dtype=np.float64)
-        self.weights[i] = self._weights
+        self.weights[i] = self._params_constants(params)
         # One draw of all uniforms in a fixed layout, whatever the params: the stream never
         # depends on branches, and one generator call is far cheaper than many.
         self._start_episode(i, params, self.rngs[i].random(self.uniforms))
         self._capture(i)
+
+    def _build_constants(self, params: Any) -> np.ndarray:
+        return np.array(params.weights, dtype=np.float64)  # the reward weights
 
     def _reset_obs(self, idx: np.ndarray) -> None:
         self._commit(idx, self._observe(idx))
@@ -194,9 +194,7 @@ class ObjectTaskEnv(HandTaskEnv):
         if self._proprio:
             objects.read_muscles(m, d, self.muscle[i])
 
-    def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
-        # Plain slices when every env ran (the usual case): no fancy-index copies.
-        sel = slice(None) if idx.size == self.num_envs else idx
+    def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
         terms, solved, dropped, act_norm, context = self._evaluate(sel)
         if unstable.any():  # an unstable step earns nothing (all terms 0)
             terms[unstable] = 0.0

@@ -282,15 +282,15 @@ class MujocoBatch:
         else:
             rows = np.asarray(indices, dtype=np.intp)
             order = rows.tolist()
-        t_next = self.time[rows] + (nstep - 0.5) * self.base_model.opt.timestep
+        t0 = self.time[rows].copy()
         self._ctrl, self._nstep, self._after, self._split = ctrl, int(nstep), after_step, split
         self.pool.map(self._step_one, order)
         self._ctrl = self._after = None
-        bad = self.time[rows] < t_next
+        bad = self.time[rows] < t0 + (nstep - 0.5) * self.base_model.opt.timestep
         if check_finite:  # a NaN or inf anywhere in a row makes its sum non-finite
             bad |= ~np.isfinite(self.state[rows].sum(1))
         # Envs that started the step at time 0 are judged by their warning counters instead.
-        for k in np.flatnonzero(t_next < nstep * self.base_model.opt.timestep).tolist():
+        for k in np.flatnonzero(t0 == 0.0).tolist():
             bad[k] |= is_unstable(self.datas[order[k]], check_finite=False)
         if isinstance(rows, slice):
             return bad

@@ -142,7 +142,6 @@ class BaodingEnv(HandTaskEnv):
         self.target_local = np.zeros((n, 2, 3))  # this step's targets in the trapezium frame
         self.trap_pos = np.zeros((n, 3))  # post-step pose of the targets' frame
         self.trap_mat = np.zeros((n, 9))
-        self._plan: tuple[BaodingParams, _DrawPlan] | None = None
         self._b_qpos = [slice(a, a + 3) for a in self.scene.ball_qpos]
         self._b_qvel = [slice(a, a + 3) for a in self.scene.ball_qvel]
 
@@ -187,7 +186,7 @@ class BaodingEnv(HandTaskEnv):
         code = min(int(3.0 * u[_U_TASK]), 2) if p.task == "random" else _TASK_CODE[p.task]
         rsi = u[_U_RSI] < p.rsi_probability
         overlap = u[_U_OVERLAP] < p.overlap_probability
-        plan = self._draw_plan(p)
+        plan: _DrawPlan = self._params_constants(p)
         # U(lo, hi) of ellipse radii, period, masses and radii (exactly lo where lo == hi).
         values = plan.low + plan.span * u[_U_XR : _U_RADIUS + 2]
         x_r, y_r, period = values[0], values[1], values[2]
@@ -236,25 +235,21 @@ class BaodingEnv(HandTaskEnv):
             self._balls_on_targets(i, m, d)
         self._capture(i)
 
-    def _draw_plan(self, p: BaodingParams) -> _DrawPlan:
-        """The per-reset constants of ``p`` (computed once per params object)."""
-        if self._plan is None or self._plan[0] is not p:
-            ranges = (p.x_radius, p.y_radius, period_range(p.period), p.ball_mass, p.ball_mass)
-            ranges += (p.ball_radius, p.ball_radius)
-            low = np.array([r[0] for r in ranges], dtype=np.float64)
-            high = np.array([r[1] for r in ranges], dtype=np.float64)
-            span = np.zeros_like(low)  # 0 where low == high (a static period: inf, inf)
-            np.subtract(high, low, out=span, where=high != low)
-            weights = (p.weight_pos_dist_1, p.weight_pos_dist_2, p.weight_alive)
-            weights += (p.weight_solved, p.weight_act_reg)
-            plan = _DrawPlan(
-                low=low,
-                span=span,
-                friction_delta=np.asarray(p.ball_friction_delta, dtype=np.float64),
-                weights=np.array(weights, dtype=np.float64),
-            )
-            self._plan = (p, plan)
-        return self._plan[1]
+    def _build_constants(self, p: BaodingParams) -> _DrawPlan:
+        ranges = (p.x_radius, p.y_radius, period_range(p.period), p.ball_mass, p.ball_mass)
+        ranges += (p.ball_radius, p.ball_radius)
+        low = np.array([r[0] for r in ranges], dtype=np.float64)
+        high = np.array([r[1] for r in ranges], dtype=np.float64)
+        span = np.zeros_like(low)  # 0 where low == high (a static period: inf, inf)
+        np.subtract(high, low, out=span, where=high != low)
+        weights = (p.weight_pos_dist_1, p.weight_pos_dist_2, p.weight_alive)
+        weights += (p.weight_solved, p.weight_act_reg)
+        return _DrawPlan(
+            low=low,
+            span=span,
+            friction_delta=np.asarray(p.ball_friction_delta, dtype=np.float64),
+            weights=np.array(weights, dtype=np.float64),
+        )
 
     def _balls_on_targets(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """RSI: put each ball at its target's (x, y), resting ``RSI_CLEARANCE`` above the hand."""
@@ -293,10 +288,8 @@ class BaodingEnv(HandTaskEnv):
         self.trap_pos[i] = d.xpos[trap]
         self.trap_mat[i] = d.xmat[trap]
 
-    def _advance(self, idx: np.ndarray, unstable: np.ndarray) -> np.ndarray:
-        """Reward, termination, episode bookkeeping and observations of the stepped envs ``idx``."""
-        # Plain slices when every env ran (the usual case): no fancy-index copies.
-        sel = slice(None) if idx.size == self.num_envs else idx
+    def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
+        """Reward, termination, episode bookkeeping and observations of the stepped envs ``sel``."""
         ball1 = self.qpos[sel, self._b_qpos[0]]
         ball2 = self.qpos[sel, self._b_qpos[1]]
         targets = self._targets_world(sel)
