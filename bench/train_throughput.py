@@ -7,32 +7,33 @@ one invocation, and the ratios are computed from that same run:
   few batches; collection, update and end-to-end frames/s from its own ``time/*`` metrics,
   first batch discarded;
 * **sb3**: sb3-contrib ``RecurrentPPO`` on the same env through gymnasium
-  (``curriculum_rl/BaodingP1-v0`` with the first stage's params, ``DummyVecEnv`` of 16 envs —
-  on 2 cores faster than 16 subprocesses — and ``VecNormalize`` as in the reference), the same
-  PPO settings and networks; collection and update timed around its ``collect_rollouts`` and
-  ``train``;
+  (``curriculum_rl/BaodingP1-v0`` with the first stage's params, a ``DummyVecEnv`` of the
+  setting's envs — on 2 cores faster than subprocesses — and ``VecNormalize`` as in the
+  reference), the same PPO settings and networks; collection and update timed around its
+  ``collect_rollouts`` and ``train``;
 * **update limit**: raw PyTorch forward + backward + fused Adam of the same LSTM actor and
   critic on the same minibatch shapes (no episode resets, no TensorDicts), as frames/s at the
   setting's epochs;
-* **physics limit**: raw ``mj_step`` of the same 16 envs (first-stage params, uniform random
+* **physics limit**: raw ``mj_step`` of the setting's envs (first-stage params, uniform random
   actions) on both cores, the better of one process with a 2-thread pool and two processes with
-  8 envs each, as control steps/s (mj_step/s ÷ frame skip), with resets at the random policy's
-  episode length.
+  half the envs each, as control steps/s (mj_step/s ÷ frame skip), with resets at the random
+  policy's episode length.
 
 The machine's speed drifts over minutes, so both limits are measured right before and right
 after each setting's runs, and each setting's ratios use the means of its own two samples.
 
-Ours runs in two layouts: one process stepping 16 envs with a 2-thread physics pool, and two
-env worker processes (``MultiSyncCollector``) with 8 single-threaded envs each.
+Ours runs in two layouts: one process stepping all envs with a 2-thread physics pool, and two
+env worker processes (``MultiSyncCollector``) with half the envs each, single-threaded.
 
 Settings: **(a)** the paper's Table 2 (16 envs × 128 steps, minibatch 32 = sequences of 32,
 10 epochs, LSTM 256 actor and critic); **(b)** our throughput preset ``algo=throughput``
-(minibatches of 8 whole env rows × 128 steps = 1,024 frames).
+(64 envs × 128 steps, minibatches of 8 whole env rows × 128 steps = 1,024 frames, 10 epochs).
 
 Usage::
 
     python bench/train_throughput.py                 # everything (needs pip install sb3-contrib)
     python bench/train_throughput.py --skip-sb3 --batches 3
+    python bench/train_throughput.py --settings b16 b   # what the preset's 64 envs buy
 """
 
 from __future__ import annotations
@@ -54,16 +55,26 @@ SETTINGS = {
         "algo": "algo=default",
         "minibatch": 32,
         "seq": 32,
-        "label": "Table 2: minibatch 32 (1x32), 10 epochs",
+        "envs": 16,
+        "label": "Table 2: 16 envs, minibatch 32 (1x32), 10 epochs",
     },
     "b": {
         "algo": "algo=throughput",
         "minibatch": 1024,
         "seq": 128,
-        "label": "throughput preset: minibatch 1024 (8 rows x 128), 10 epochs",
+        "envs": 64,
+        "label": "throughput preset: 64 envs, minibatch 1024 (8 rows x 128), 10 epochs",
+    },
+    # Not run by default: the preset at Table 2's 16 envs, to show what its env count buys.
+    "b16": {
+        "algo": "algo=throughput",
+        "minibatch": 1024,
+        "seq": 128,
+        "envs": 16,
+        "label": "throughput preset at 16 envs: minibatch 1024 (8 rows x 128), 10 epochs",
     },
 }
-NUM_ENVS, STEPS, EPOCHS = 16, 128, 10
+STEPS, EPOCHS = 128, 10
 
 
 def _status_kb(pid: int | str, field: str) -> int:
@@ -134,7 +145,8 @@ def measure_ours(setting: str, batches: int, workers: int, physics_threads: int)
     from curriculum_rl.train.run_dir import read_metrics
     from curriculum_rl.train.trainer import train
 
-    frames = NUM_ENVS * STEPS
+    num_envs = SETTINGS[setting]["envs"]
+    frames = num_envs * STEPS
     with tempfile.TemporaryDirectory() as tmp:
         cfg = compose(
             [
@@ -145,7 +157,7 @@ def measure_ours(setting: str, batches: int, workers: int, physics_threads: int)
                 "logger.progress=false",
                 "logger.plot=false",
                 f"checkpoint.every_frames={10**12}",
-                f"collector.num_envs={NUM_ENVS}",
+                f"collector.num_envs={num_envs}",
                 f"algo.steps_per_env={STEPS}",
                 f"algo.epochs={EPOCHS}",
                 f"total_frames={frames * batches}",
@@ -154,6 +166,7 @@ def measure_ours(setting: str, batches: int, workers: int, physics_threads: int)
             ]
         )
         assert (cfg.collector.workers, cfg.task.env.physics_threads) == (workers, physics_threads)
+        assert cfg.collector.num_envs == num_envs
         assert (cfg.algo.minibatch_size, cfg.algo.sequence_length) == (
             SETTINGS[setting]["minibatch"],
             SETTINGS[setting]["seq"],
@@ -199,8 +212,8 @@ def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
     def one(i: int):
         return lambda: GymTaskEnv(lambda n: make_env(n, params, config, 1000 + i))
 
-    venv = VecNormalize(DummyVecEnv([one(i) for i in range(NUM_ENVS)]), gamma=0.99)
     s = SETTINGS[setting]
+    venv = VecNormalize(DummyVecEnv([one(i) for i in range(s["envs"])]), gamma=0.99)
     model = RecurrentPPO(
         "MlpLstmPolicy",
         venv,
@@ -235,8 +248,8 @@ def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
             return out
 
         setattr(model, name, timed)
-    model.learn(total_timesteps=NUM_ENVS * STEPS * batches)
-    frames = NUM_ENVS * STEPS
+    frames = s["envs"] * STEPS
+    model.learn(total_timesteps=frames * batches)
     t_c, t_u = sum(times["collect"][1:]), sum(times["train"][1:])
     n = len(times["train"][1:])
     _emit(
@@ -350,14 +363,14 @@ def _wait(proc: subprocess.Popen) -> dict:
     return {"error": (err.strip().splitlines() or ["no output"])[-1]}
 
 
-def physics_limit(steps: int) -> tuple[float, str]:
-    """The best raw physics rate of 16 envs on both cores: one process with a 2-thread pool, or
-    two processes with 8 single-threaded envs each, measured at the same time."""
-    pool = _child(["physics", str(NUM_ENVS), "2", str(steps)]).get("physics_fps", 0.0)
-    pair = [_spawn(["physics", str(NUM_ENVS // 2), "1", str(steps)]) for _ in range(2)]
+def physics_limit(num_envs: int, steps: int) -> tuple[float, str]:
+    """The best raw physics rate of ``num_envs`` envs on both cores: one process with a 2-thread
+    pool, or two processes with half the envs each, single-threaded, run at the same time."""
+    pool = _child(["physics", str(num_envs), "2", str(steps)]).get("physics_fps", 0.0)
+    pair = [_spawn(["physics", str(num_envs // 2), "1", str(steps)]) for _ in range(2)]
     split = sum(_wait(p).get("physics_fps", 0.0) for p in pair)
     print(
-        f"physics: 1 process x 2 threads {pool:.0f} frames/s; "
+        f"physics, {num_envs} envs: 1 process x 2 threads {pool:.0f} frames/s; "
         f"2 processes x 1 thread {split:.0f} frames/s"
     )
     return (pool, "pool") if pool >= split else (split, "processes")
@@ -389,10 +402,11 @@ def main() -> None:
     started = time.time()
     # The machine's speed drifts over minutes: each setting's limits are measured right before
     # and right after its runs, and their means are the limits its ratios use.
-    samples = [physics_limit(300)[0]]
     rows = []
     for setting in args.settings:
-        repeats = "30" if setting == "a" else "6"
+        repeats = "30" if SETTINGS[setting]["minibatch"] < 1024 else "6"
+        num_envs = SETTINGS[setting]["envs"]
+        samples = [physics_limit(num_envs, 300)[0]]
         before = _child(["limit", setting, repeats])
         ours = {
             f"ours {w}x{t}": _child(["ours", setting, str(args.batches), str(w), str(t)])
@@ -400,7 +414,7 @@ def main() -> None:
         }
         sb3 = {} if args.skip_sb3 else _child(["sb3", setting, "3"])
         after = _child(["limit", setting, repeats])
-        samples.append(physics_limit(300)[0])
+        samples.append(physics_limit(num_envs, 300)[0])
         limit = {
             k: statistics.mean([before.get(k, float("nan")), after.get(k, float("nan"))])
             for k in ("update_fps", "ms_per_minibatch")

@@ -43,6 +43,20 @@ def test_defaults_follow_table_2_first_column():
     assert (a.lstm_hidden, list(a.mlp_hidden)) == (256, [256, 256])
 
 
+def test_throughput_preset_sets_its_env_count_and_row_minibatches_and_yields_to_overrides():
+    cfg = compose(["task=baoding", "algo=throughput"])
+    assert (cfg.collector.num_envs, cfg.algo.minibatch_size, cfg.algo.sequence_length) == (
+        64,
+        1024,
+        128,
+    )
+    assert cfg.algo.lr == compose(["task=baoding"]).algo.lr  # otherwise the reference's settings
+    assert (
+        compose(["task=baoding", "algo=throughput", "collector.num_envs=16"]).collector.num_envs
+        == 16
+    )
+
+
 @pytest.mark.parametrize(
     ("override", "message"),
     [
