@@ -65,14 +65,12 @@ SETTINGS = {
         "envs": 64,
         "label": "throughput preset: 64 envs, minibatch 1024 (8 rows x 128), 10 epochs",
     },
-    # Not run by default: the preset at Table 2's 16 envs, to show what its env count buys.
-    "b16": {
-        "algo": "algo=throughput",
-        "minibatch": 1024,
-        "seq": 128,
-        "envs": 16,
-        "label": "throughput preset at 16 envs: minibatch 1024 (8 rows x 128), 10 epochs",
-    },
+}
+# Not run by default: the preset at Table 2's 16 envs, to show what its env count buys.
+SETTINGS["b16"] = {
+    **SETTINGS["b"],
+    "envs": 16,
+    "label": "throughput preset at 16 envs: minibatch 1024 (8 rows x 128), 10 epochs",
 }
 STEPS, EPOCHS = 128, 10
 
