@@ -15,7 +15,7 @@ from other processes hits both alike:
 
 Add a task by adding a :class:`BenchTask` to :data:`TASKS`. Usage::
 
-    python bench/env_throughput.py                       # all tasks, 16 envs, 1 and 2 threads
+    python bench/env_throughput.py                # all tasks, 16 and 64 envs, 1 and 2 threads
     python bench/env_throughput.py --tasks baoding_p1 --num-envs 8 --threads 1 --rounds 10
     python bench/env_throughput.py --tasks hand_pose hand_reach
 """
@@ -214,8 +214,8 @@ def mean_episode_length(make: Callable[[int, int], Any], num_envs: int, episodes
     return float(np.mean(runner.lengths[:episodes]))
 
 
-def bench_task(name: str, task: BenchTask, args: argparse.Namespace) -> None:
-    n, seg = args.num_envs, args.segment
+def bench_task(name: str, task: BenchTask, n: int, args: argparse.Namespace) -> None:
+    seg = args.segment
     print(f"\n== {name}: {n} envs, {args.rounds} rounds of {seg} env steps + {seg} raw steps")
     print(f"{'threads':>7} {'env steps/s':>12} {'raw/fs':>10} {'ratio':>6} {'raw mj_step/s':>14}")
     lengths: list[float] = []
@@ -243,7 +243,7 @@ def bench_task(name: str, task: BenchTask, args: argparse.Namespace) -> None:
         print(f"{threads:>7} {e:>12.0f} {r:>10.0f} {e / r:>6.2f} {r * env.frame_skip:>14.0f}")
         print(f"{'':>7} per-round ratio quartiles {q1:.2f}-{q3:.2f}")
     print(f"mean random-action episode length ({len(lengths)} episodes): {np.mean(lengths):.2f}")
-    if task.reference_episode_length is not None:
+    if task.reference_episode_length is not None and n == args.num_envs[0]:
         ours = float(np.mean(lengths))
         if task.make_reference_env is not None:
             ours = mean_episode_length(task.make_reference_env, n, args.ref_episodes)
@@ -256,7 +256,13 @@ def bench_task(name: str, task: BenchTask, args: argparse.Namespace) -> None:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--tasks", nargs="*", default=list(TASKS), choices=list(TASKS))
-    parser.add_argument("--num-envs", type=int, default=16)
+    parser.add_argument(
+        "--num-envs",
+        type=int,
+        nargs="+",
+        default=[16, 64],
+        help="envs per batch: 16 (the reference PPO settings) and 64 (algo=throughput)",
+    )
     parser.add_argument("--segment", type=int, default=20, help="steps per env/raw segment")
     parser.add_argument("--rounds", type=int, default=30, help="env/raw segment pairs")
     parser.add_argument("--threads", type=int, nargs="*", default=[1, 2])
@@ -266,8 +272,9 @@ def main(argv: list[str] | None = None) -> None:
     os.chdir(tempfile.mkdtemp(prefix="env_throughput_"))
     print(f"python {sys.version.split()[0]}, mujoco {mujoco.__version__}, {os.cpu_count()} CPUs")
     start = time.perf_counter()
-    for name in args.tasks:
-        bench_task(name, TASKS[name], args)
+    for n in args.num_envs:
+        for name in args.tasks:
+            bench_task(name, TASKS[name], n, args)
     print(f"\ntotal {time.perf_counter() - start:.0f} s")
 
 

@@ -31,6 +31,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from curriculum_rl.envs.rowops import row_norm
 from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.hand_env import (
     NJ,
@@ -258,7 +259,7 @@ class FreeHandEnv(HandTaskEnv):
         self.sim.reset_data(i)
         self.sim.datas[i].qpos[:NJ] = self._draw(i, params, u)
         self._capture(i)
-        self.error_norm[i] = np.linalg.norm(self._error(np.array([i]))[0])
+        self.error_norm[i] = row_norm(self._error(np.array([i])))[0]
 
     def _reset_obs(self, idx: np.ndarray) -> None:
         self._write_obs(idx, self._error(idx))
@@ -276,7 +277,7 @@ class FreeHandEnv(HandTaskEnv):
 
     def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
         err = self._error(sel)
-        dist = np.sqrt(np.einsum("ij,ij->i", err, err))
+        dist = row_norm(err)
         act_norm = self._act_norm(sel)
         terms, solved, failed = self._score(sel, dist, act_norm)
         if unstable.any():  # an unstable step earns nothing (all terms 0)

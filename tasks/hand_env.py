@@ -46,6 +46,7 @@ from curriculum_rl.envs.mujoco_batch import (
     muscle_ctrl,
     spawn_generators,
 )
+from curriculum_rl.envs.rowops import row_dot, row_norm
 from curriculum_rl_tasks import myohand
 
 NU = myohand.NUM_MUSCLES
@@ -218,9 +219,11 @@ class HandTaskEnv:
 
     def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
         """Start new episodes where ``mask`` is true (all if ``None``); return ``[N, obs]``."""
-        idx = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
-        for i in idx:
-            i = int(i)
+        if mask is None:
+            idx = self._every_env
+        else:  # ndarray.nonzero, not np.flatnonzero: see curriculum_rl.envs.rowops
+            idx = np.asarray(mask, dtype=bool).reshape(self.num_envs).nonzero()[0]
+        for i in idx.tolist():
             self.params[i] = self._pending
             self._clear_episode(i)
             self._reset_one(i, self._pending)
@@ -231,12 +234,11 @@ class HandTaskEnv:
     def step(self, action: np.ndarray) -> StepResult:
         """Advance every running env by one control step (``frame_skip`` physics substeps)."""
         n = self.num_envs
-        muscle_ctrl(np.reshape(action, (n, NU)), self.config.action_mapping, out=self._ctrl)
-        running = ~self.done
-        if running.all():  # the usual case: plain slices, no index copies
+        muscle_ctrl(np.asarray(action).reshape(n, NU), self.config.action_mapping, out=self._ctrl)
+        if not self.done.any():  # the usual case: plain slices, no index copies
             idx, sel = self._every_env, slice(None)
         else:
-            idx = sel = np.flatnonzero(running)
+            idx = sel = (~self.done).nonzero()[0]
         reward = np.zeros(n, dtype=np.float32)
         if idx.size:
             unstable = self._physics(idx)
@@ -344,8 +346,7 @@ class HandTaskEnv:
 
     def _act_norm(self, sel: Rows) -> np.ndarray:
         """``||act|| / 39`` of envs ``sel`` (the ``act_reg`` term and the effort)."""
-        act = self.act[sel]
-        return np.sqrt(np.einsum("ij,ij->i", act, act)) / NU
+        return row_norm(self.act[sel]) / NU
 
     def _finish_step(
         self,
@@ -360,7 +361,7 @@ class HandTaskEnv:
 
         ``terms``, ``solved`` and ``act_norm`` must already be zeroed where ``unstable``.
         """
-        reward = np.einsum("ij,ij->i", self.weights[sel], terms)
+        reward = row_dot(self.weights[sel], terms)
         self.terms[sel] = terms
         self.episode_return[sel] += reward
         self.solved_steps[sel] += solved

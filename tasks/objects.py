@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from curriculum_rl.envs.rowops import column_stack, rotate_rows
 from curriculum_rl_tasks import myohand
 
 # The object's joints, in qpos order (slides along the body's x, y, z, then hinges about them).
@@ -214,7 +215,7 @@ class ObjectFrame:
         q = np.asarray(joints, dtype=np.float64)
         if self.aligned:
             return self.pos + q[..., :3]
-        return self.pos + q[..., :3] @ self.rot.T
+        return self.pos + rotate_rows(q[..., :3], self.rot)
 
     def axis(self, joints: np.ndarray, k: int = 2) -> np.ndarray:
         """World direction ``[..., 3]`` of the body's local axis ``k`` for joints ``[..., 6]``."""
@@ -223,8 +224,8 @@ class ObjectFrame:
         ca, cb = np.cos(q[..., 3]), np.cos(q[..., 4])
         if k != 2:
             return self.pose(q)[1][..., :, k]
-        local = np.stack([sb, -sa * cb, ca * cb], axis=-1)  # column 2 of Rx(a) Ry(b) Rz(c)
-        return local @ self.rot.T
+        local = column_stack(sb, -sa * cb, ca * cb)  # column 2 of Rx(a) Ry(b) Rz(c)
+        return rotate_rows(local, self.rot)
 
     def euler(self, joints: np.ndarray) -> np.ndarray:
         """World orientation as Euler angles ``[..., 3]`` (:func:`mat_to_euler`) for ``[..., 6]``.

@@ -7,10 +7,11 @@ pieces every such task needs, so task modules only describe their scene, observa
   MyoHand model holds ~50 MB of meshes and only geometry randomisation needs a private copy),
   stepped ``N x nstep`` substeps on a persistent thread pool. ``mujoco.mj_step`` releases the
   GIL, so threads scale on the physics. Each worker copies its env's post-step time, qpos,
-  qvel and act into one row of :attr:`MujocoBatch.state` with a single ``mj_getState`` call,
-  and instability is judged on those rows with array operations afterwards, so the per-env
-  Python between two ``mj_step`` calls is a handful of attribute reads; an optional per-env
-  callback gathers whatever else the observation needs while the data is hot in cache.
+  qvel and act into one row of :attr:`MujocoBatch.state` with a single ``mj_getState`` call
+  and judges instability with two scalar tests, so the per-env Python between two ``mj_step``
+  calls is a handful of attribute reads (the rows' finiteness is one array sum afterwards); an
+  optional per-env callback gathers whatever else the observation needs while the data is hot
+  in cache.
 * :func:`muscle_ctrl` -- the action -> muscle-excitation maps (MyoSuite's sigmoid, or linear).
 * :func:`is_unstable` -- MuJoCo's instability verdict for one env (warning counters, non-finite
   state), which a batched env turns into ``terminated=True`` and ``episode["unstable"]=1``.
@@ -69,7 +70,10 @@ def muscle_ctrl(
     Returns:
         The excitations (``out`` if given).
     """
-    a = np.clip(action, -1.0, 1.0, out=out, dtype=np.float64)
+    # minimum/maximum rather than np.clip: the same values, without clip's Python-level wrapper
+    # (see curriculum_rl.envs.rowops on why that matters after the physics).
+    a = np.minimum(action, 1.0, out=out, dtype=np.float64)
+    np.maximum(a, -1.0, out=a)
     if mapping == "sigmoid":
         a -= 0.5
         a *= -5.0
@@ -212,6 +216,8 @@ class MujocoBatch:
         self._ctrl: np.ndarray | None = None
         self._nstep = 1
         self._split = False
+        self._min_advance = 0.0  # below this advance of its time in a step, an env went unstable
+        self._bad = np.zeros(num_envs, dtype=bool)  # the workers' instability verdicts
         self._after: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None
 
     def reset_data(self, i: int) -> None:
@@ -282,24 +288,22 @@ class MujocoBatch:
         else:
             rows = np.asarray(indices, dtype=np.intp)
             order = rows.tolist()
-        t0 = self.time[rows].copy()
         self._ctrl, self._nstep, self._after, self._split = ctrl, int(nstep), after_step, split
+        self._min_advance = (nstep - 0.5) * self.base_model.opt.timestep
+        bad = self._bad
+        bad[:] = False
         self.pool.map(self._step_one, order)
         self._ctrl = self._after = None
-        bad = self.time[rows] < t0 + (nstep - 0.5) * self.base_model.opt.timestep
-        if check_finite:  # a NaN or inf anywhere in a row makes its sum non-finite
-            bad |= ~np.isfinite(self.state[rows].sum(1))
-        # Envs that started the step at time 0 are judged by their warning counters instead.
-        for k in np.flatnonzero(t0 == 0.0).tolist():
-            bad[k] |= is_unstable(self.datas[order[k]], check_finite=False)
-        if isinstance(rows, slice):
-            return bad
-        unstable = np.zeros(n, dtype=bool)
-        unstable[rows] = bad
-        return unstable
+        # A NaN or inf anywhere makes the sum non-finite; only then are rows told apart.
+        if check_finite and not math.isfinite(self.state[rows].sum()):
+            bad[rows] |= ~np.isfinite(self.state[rows].sum(1))
+        return bad.copy()
 
     def _step_one(self, i: int) -> None:
+        # The verdict is judged here with scalars: after the physics the caches are cold, and
+        # the array operations that judged the batch afterwards cost ~0.1 ms a step.
         m, d = self.models[i], self.datas[i]
+        t0 = d.time
         mujoco.mj_setState(m, d, self._ctrl[i], _CTRL)
         if self._split:
             mujoco.mj_step2(m, d)
@@ -309,6 +313,10 @@ class MujocoBatch:
         else:
             mujoco.mj_step(m, d, self._nstep)
         mujoco.mj_getState(m, d, self.state[i], GATHERED_STATE)
+        # MuJoCo resets the data (time 0) on an instability; an env that started at time 0
+        # (its episode's first step) is judged by its warning counters instead.
+        if d.time < t0 + self._min_advance or (t0 == 0.0 and is_unstable(d, check_finite=False)):
+            self._bad[i] = True
         if self._after is not None:
             self._after(i, m, d)
 

@@ -41,6 +41,7 @@ import mujoco
 import numpy as np
 
 from curriculum_rl.envs.batched import CONDITION
+from curriculum_rl.envs.rowops import column_stack, rotate_rows_each, row_norm
 from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.baoding import model as scene_lib
 from curriculum_rl_tasks.baoding.params import (
@@ -167,7 +168,8 @@ class BaodingEnv(HandTaskEnv):
 
     def _physics(self, idx: np.ndarray) -> np.ndarray:
         # This step's targets: counter before the increment.
-        self._place_targets(idx, self.counter[idx])
+        rows = slice(None) if idx.size == self.num_envs else idx
+        self._place_targets(rows, self.counter[rows])
         return super()._physics(idx)
 
     def _episode_stats(self) -> dict[str, np.ndarray]:
@@ -258,10 +260,15 @@ class BaodingEnv(HandTaskEnv):
         for b in range(2):
             scene_lib.place_above_hand(m, d, self.scene, b, targets[b, :2], targets[b, 2] + 0.1)
 
-    def _place_targets(self, idx: np.ndarray, counter: np.ndarray) -> None:
+    def _place_targets(self, idx: Rows, counter: np.ndarray) -> None:
         """Set the targets (trapezium frame) of envs ``idx`` for control-step ``counter``."""
-        theta1 = self.omega[idx] * counter * self.dt + self.theta0[idx]
-        theta = np.stack([theta1, theta1 - math.pi], axis=1)
+        omega = self.omega[idx]
+        theta = np.empty((omega.size, 2))
+        theta1 = theta[:, 0]
+        np.multiply(omega, counter, out=theta1)
+        theta1 *= self.dt
+        theta1 += self.theta0[idx]
+        np.subtract(theta1, math.pi, out=theta[:, 1])
         self.target_local[idx] = scene_lib.target_local(
             theta, self.x_radius[idx, None], self.y_radius[idx, None]
         )
@@ -295,19 +302,18 @@ class BaodingEnv(HandTaskEnv):
         targets = self._targets_world(sel)
         err1 = targets[:, 0] - ball1
         err2 = targets[:, 1] - ball2
-        d1 = np.sqrt(np.einsum("ij,ij->i", err1, err1))
-        d2 = np.sqrt(np.einsum("ij,ij->i", err2, err2))
+        d1 = row_norm(err1)
+        d2 = row_norm(err2)
         drop = self.drop_threshold[sel]
         fallen = (ball1[:, 2] < drop) | (ball2[:, 2] < drop)
         eps = self.success_radius[sel]
         solved = (d1 < eps) & (d2 < eps) & ~fallen
-        act = self.act[sel]
-        act_norm = np.sqrt(np.einsum("ij,ij->i", act, act)) / NU
+        act_norm = self._act_norm(sel)
         if unstable.any():  # an unstable step earns nothing (all terms 0)
             d1[unstable] = d2[unstable] = act_norm[unstable] = 0.0
             fallen = fallen | unstable
             solved &= ~unstable
-        terms = np.stack([-d1, -d2, ~fallen, solved, -act_norm], axis=1)
+        terms = column_stack(-d1, -d2, ~fallen, solved, -act_norm)
         reward = self._finish_step(sel, terms, solved, act_norm, fallen, unstable)
 
         # Observations; an unstable env keeps its previous (finite) one.
@@ -322,13 +328,13 @@ class BaodingEnv(HandTaskEnv):
         obs[rows, lay["target2_pos"]] = targets[good, 1]
         obs[rows, lay["target1_err"]] = err1[good]
         obs[rows, lay["target2_err"]] = err2[good]
-        obs[rows, lay["act"]] = act[good]
+        obs[rows, lay["act"]] = self.act[rows]
         return reward
 
     def _targets_world(self, sel: Rows) -> np.ndarray:
         """``[n, 2, 3]`` world target positions from the gathered trapezium poses."""
         rot = self.trap_mat[sel].reshape(-1, 3, 3)
-        return self.trap_pos[sel, None, :] + np.einsum("nkj,nij->nki", self.target_local[sel], rot)
+        return self.trap_pos[sel, None, :] + rotate_rows_each(self.target_local[sel], rot)
 
     def _reset_obs(self, idx: np.ndarray) -> None:
         """Observation rows of envs ``idx`` from the gathered state (used at reset)."""

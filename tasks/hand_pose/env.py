@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from curriculum_rl.envs.rowops import column_stack
 from curriculum_rl_tasks.free_hand import NJ, FreeHandEnv, scale
 from curriculum_rl_tasks.hand_pose.model import compile_hand_pose
 from curriculum_rl_tasks.hand_pose.params import (
@@ -124,7 +125,7 @@ class HandPoseEnv(FreeHandEnv):
         solved = dist < self.threshold[sel]
         far = dist > self.far_threshold[sel]
         bonus = solved + (dist < self.bonus_threshold[sel]).astype(np.float64)
-        terms = np.stack([-dist, bonus, -far.astype(np.float64), -act_norm, solved], axis=1)
+        terms = column_stack(-dist, bonus, -far.astype(np.float64), -act_norm, solved)
         return terms, solved, far
 
     def _target_tips(self, i: int) -> np.ndarray:

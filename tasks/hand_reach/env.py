@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from curriculum_rl.envs.rowops import column_stack
 from curriculum_rl_tasks.free_hand import NTIP, FreeHandEnv, scale
 from curriculum_rl_tasks.hand_reach.model import compile_hand_reach
 from curriculum_rl_tasks.hand_reach.params import (
@@ -107,7 +108,7 @@ class HandReachEnv(FreeHandEnv):
         solved = dist < self.threshold[sel]
         far = (dist > self.far_threshold[sel]) & (self.counter[sel] >= self.far_check_step[sel])
         bonus = solved + (dist < self.bonus_threshold[sel]).astype(np.float64)
-        terms = np.stack([-dist, bonus, -far.astype(np.float64), -act_norm, solved], axis=1)
+        terms = column_stack(-dist, bonus, -far.astype(np.float64), -act_norm, solved)
         return terms, solved, far
 
     def _task_obs(self, rows: slice | np.ndarray) -> tuple[np.ndarray, ...]:

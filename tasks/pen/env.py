@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from curriculum_rl.envs.rowops import row_dot, row_norm
 from curriculum_rl_tasks import objects
 from curriculum_rl_tasks.hand_env import NJ, NU, PROPRIO_HEAD, Rows, obs_layout
 from curriculum_rl_tasks.object_env import Evaluation, ObjectTaskEnv
@@ -163,8 +164,8 @@ class PenEnv(ObjectTaskEnv):
         goal_axis = self.goal_axis[sel]
         pos_err = pos - self._frame.pos
         rot_err = axis - goal_axis
-        pos_dist = np.sqrt(np.einsum("ij,ij->i", pos_err, pos_err))
-        cos = np.einsum("ij,ij->i", axis, goal_axis)
+        pos_dist = row_norm(pos_err)
+        cos = row_dot(axis, goal_axis)
         return pos, axis, goal_axis, pos_err, rot_err, pos_dist, cos
 
     def _evaluate(self, sel: Rows) -> Evaluation:

@@ -45,6 +45,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from curriculum_rl.envs.rowops import row_norm
 from curriculum_rl_tasks import objects
 from curriculum_rl_tasks.hand_env import NJ, NU, PROPRIO_HEAD, Rows, obs_layout
 from curriculum_rl_tasks.object_env import Evaluation, ObjectTaskEnv
@@ -200,8 +201,8 @@ class ReorientEnv(ObjectTaskEnv):
         goal_pos, goal_euler = self.goal_pos[sel], self.goal_euler[sel]
         pos_err = goal_pos - pos - self._offset
         rot_err = goal_euler - euler
-        pos_dist = np.sqrt(np.einsum("ij,ij->i", pos_err, pos_err))
-        rot_dist = np.sqrt(np.einsum("ij,ij->i", rot_err, rot_err))
+        pos_dist = row_norm(pos_err)
+        rot_dist = row_norm(rot_err)
         return pos, euler, goal_pos, goal_euler, pos_err, rot_err, pos_dist, rot_dist
 
     def _evaluate(self, sel: Rows) -> Evaluation:
