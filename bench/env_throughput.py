@@ -216,7 +216,8 @@ def mean_episode_length(make: Callable[[int, int], Any], num_envs: int, episodes
 
 def bench_task(name: str, task: BenchTask, n: int, args: argparse.Namespace) -> None:
     seg = args.segment
-    print(f"\n== {name}: {n} envs, {args.rounds} rounds of {seg} env steps + {seg} raw steps")
+    rounds = max(8, round(args.rounds * 16 / n))  # about the same env steps at any env count
+    print(f"\n== {name}: {n} envs, {rounds} rounds of {seg} env steps + {seg} raw steps")
     print(f"{'threads':>7} {'env steps/s':>12} {'raw/fs':>10} {'ratio':>6} {'raw mj_step/s':>14}")
     lengths: list[float] = []
     for threads in args.threads:
@@ -231,14 +232,14 @@ def bench_task(name: str, task: BenchTask, n: int, args: argparse.Namespace) -> 
         # Short alternating segments, so load from other processes hits both alike.
         t_env = t_raw = 0.0
         ratios = []
-        for _ in range(args.rounds):
+        for _ in range(rounds):
             te, tr = runner.run(seg), raw.run(seg)
             t_env, t_raw = t_env + te, t_raw + tr
             ratios.append(tr / te)
         lengths.extend(runner.lengths)
         env.close()
         pool.close()
-        e, r = n * seg * args.rounds / t_env, n * seg * args.rounds / t_raw
+        e, r = n * seg * rounds / t_env, n * seg * rounds / t_raw
         q1, q3 = np.percentile(ratios, [25, 75])
         print(f"{threads:>7} {e:>12.0f} {r:>10.0f} {e / r:>6.2f} {r * env.frame_skip:>14.0f}")
         print(f"{'':>7} per-round ratio quartiles {q1:.2f}-{q3:.2f}")
@@ -264,7 +265,12 @@ def main(argv: list[str] | None = None) -> None:
         help="envs per batch: 16 (the reference PPO settings) and 64 (algo=throughput)",
     )
     parser.add_argument("--segment", type=int, default=20, help="steps per env/raw segment")
-    parser.add_argument("--rounds", type=int, default=30, help="env/raw segment pairs")
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=30,
+        help="env/raw segment pairs at 16 envs (scaled by 16 / envs, at least 8)",
+    )
     parser.add_argument("--threads", type=int, nargs="*", default=[1, 2])
     parser.add_argument("--ref-episodes", type=int, default=300)
     args = parser.parse_args(argv)
