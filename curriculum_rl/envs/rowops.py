@@ -1,13 +1,14 @@
 """Row-wise array operations for a batched env's per-step code, as plain ufunc calls.
 
 Right after the physics of a batch the CPU caches hold MuJoCo's data, not the interpreter's,
-and every array operation of the step's bookkeeping pays for that: measured on this project's
-2-core box after stepping 16 MyoHand envs, a first ``np.einsum("ij,ij->i")`` on 16 rows took
-~60 us, ``np.stack`` of three columns ~90 us and a BLAS ``v @ R.T`` ~55 us, against ~20-30 us
-for the same results from ufuncs. The difference is the Python-level code those functions run
-(argument parsing, dispatch, BLAS set-up), which is cold every step. These helpers give the
-same numbers (to rounding) with ufuncs and basic indexing only; use them in ``step``/``reset``
-paths, where a step's ~100 small operations otherwise cost a noticeable share of the physics.
+and every array operation of the step's bookkeeping pays for that. A timing probe on this
+project's 2-core box, right after stepping 16 MyoHand envs: a first ``np.einsum("ij,ij->i")``
+on 16 rows took ~60 us, ``np.stack`` of three columns ~90 us and a BLAS ``v @ R.T`` ~55 us,
+against ~20-30 us for the same results from ufuncs. The difference is the Python-level code
+those functions run (argument parsing, dispatch, BLAS set-up), which is cold every step. These
+helpers give the same numbers (to rounding) with ufuncs and basic indexing only; use them in
+``step``/``reset`` paths, where a step's ~100 small operations otherwise cost a noticeable share
+of the physics.
 """
 
 from __future__ import annotations
