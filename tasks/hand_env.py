@@ -221,7 +221,7 @@ class HandTaskEnv:
         """Start new episodes where ``mask`` is true (all if ``None``); return ``[N, obs]``."""
         if mask is None:
             idx = self._every_env
-        else:  # ndarray.nonzero, not np.flatnonzero: see curriculum_rl.envs.rowops
+        else:  # ndarray.nonzero: np.flatnonzero's Python wrapper is slow cold (see rowops)
             idx = np.asarray(mask, dtype=bool).reshape(self.num_envs).nonzero()[0]
         for i in idx.tolist():
             self.params[i] = self._pending
@@ -241,7 +241,7 @@ class HandTaskEnv:
             idx = sel = (~self.done).nonzero()[0]
         reward = np.zeros(n, dtype=np.float32)
         if idx.size:
-            unstable = self._physics(idx)
+            unstable = self._physics(idx, sel)
             self.counter[sel] += 1
             reward[sel] = self._advance(sel, unstable)
         episode = {
@@ -297,11 +297,14 @@ class HandTaskEnv:
         self.sim.capture(i)
         self._gather(i, m, d)
 
-    def _physics(self, idx: np.ndarray) -> np.ndarray:
-        """Step the envs ``idx`` (gathering their state); return their ``unstable`` flags."""
+    def _physics(self, idx: np.ndarray, sel: Rows) -> np.ndarray:
+        """Step the envs ``idx`` (gathering their state); return their ``unstable`` flags.
+
+        ``sel`` is the same envs as :meth:`_advance` gets them (a plain slice when every env
+        runs)."""
         after = self._gather if self._gathers() else None
         unstable = self.sim.step(self._ctrl, self.frame_skip, idx, after, split=self.split_step)
-        return unstable if idx.size == self.num_envs else unstable[idx]
+        return unstable[sel]
 
     def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
         """Reward, termination, bookkeeping (:meth:`_finish_step`) and observations of the

@@ -166,11 +166,10 @@ class BaodingEnv(HandTaskEnv):
 
     # ---------------------------------------------------------------------------- internals
 
-    def _physics(self, idx: np.ndarray) -> np.ndarray:
+    def _physics(self, idx: np.ndarray, sel: Rows) -> np.ndarray:
         # This step's targets: counter before the increment.
-        rows = slice(None) if idx.size == self.num_envs else idx
-        self._place_targets(rows, self.counter[rows])
-        return super()._physics(idx)
+        self._place_targets(sel, self.counter[sel])
+        return super()._physics(idx, sel)
 
     def _episode_stats(self) -> dict[str, np.ndarray]:
         return {"effort": self._effort(), CONDITION: self.condition.astype(np.float64)}
