@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from importlib.metadata import EntryPoint
+from pathlib import Path
 
 import pytest
 from omegaconf import DictConfig
@@ -49,3 +50,31 @@ def require_pointmass() -> None:
 
     if "pointmass" not in list_tasks():
         pytest.skip("the example plugin is not installed: pip install -e examples/pointmass")
+
+
+def reference_policy_dir() -> Path:
+    """The authors' SDS step-01 policy (``../shared/reference/sds-step01-policy`` beside the
+    checkout, or ``$CURRICULUM_RL_REFERENCE_POLICY``); skips, saying why, where it is absent."""
+    import os
+
+    default = Path(__file__).resolve().parents[1].parent / "shared/reference/sds-step01-policy"
+    path = Path(os.environ.get("CURRICULUM_RL_REFERENCE_POLICY", default))
+    if not (path / "policy.pth").is_file() or not (path / "env.pkl").is_file():
+        pytest.skip(
+            f"the authors' step-01 policy is not at {path} (policy.pth + env.pkl); set "
+            "CURRICULUM_RL_REFERENCE_POLICY to its folder"
+        )
+    return path
+
+
+class RunsCode:
+    """Pickles as a call of ``os.system("touch <marker>")``: loading it runs code, unless the
+    loader refuses it (the marker file tells)."""
+
+    def __init__(self, marker: str) -> None:
+        self.marker = marker
+
+    def __reduce__(self) -> tuple:
+        import os
+
+        return (os.system, (f"touch {self.marker}",))

@@ -11,10 +11,19 @@ critic         critic ``state_dict``
 optimizer      Adam ``state_dict``
 reward_scaler  reward-scaling statistics
 curriculum     ``Curriculum.state_dict()`` (stage, criterion state, timeline)
+stage_best     the current stage's best evaluated learner state (actor, critic, optimizer,
+               reward scaler, frame, metric value) for the next stage's hand-off, or None
 counters       global frames, frames in the current stage, iterations, last eval/ckpt frames
 rng            torch, numpy and Python RNG states
 config         the resolved run config (plain dict)
+task           task name and observation size
+origin         (imported checkpoints only) where the weights came from, architecture
 ============== =========================================================================
+
+Checkpoints are shared between users, so they are read with ``torch.load(weights_only=True)``
+and an explicit allowlist (:data:`CHECKPOINT_GLOBALS`): tensors, plain containers and numbers,
+and the numpy pieces of numpy's RNG state. Anything else a file names -- a class to import, a
+callable -- is refused before it is built, so a crafted checkpoint cannot run code on load.
 """
 
 from __future__ import annotations
@@ -32,6 +41,26 @@ import torch
 
 CHECKPOINT_FORMAT = 1
 _NAME = re.compile(r"ckpt_(\d+)\.pt$")
+_GLOBAL = re.compile(r"GLOBAL ([\w.]+)")
+
+
+def _numpy_rng_globals() -> list[Any]:
+    """What pickles of numpy's RNG state (``np.random.get_state()``) reference: arrays, their
+    dtypes and the array constructor, under numpy 1's and numpy 2's module names."""
+    multiarray = np._core.multiarray if hasattr(np, "_core") else np.core.multiarray
+    reconstruct = multiarray._reconstruct
+    return [
+        np.ndarray,
+        np.dtype,
+        type(np.dtype(np.uint32)),
+        (reconstruct, "numpy.core.multiarray._reconstruct"),
+        (reconstruct, "numpy._core.multiarray._reconstruct"),
+    ]
+
+
+# Everything a checkpoint may hold beyond torch's own weights-only set (tensors, plain
+# containers, numbers, strings).
+CHECKPOINT_GLOBALS: list[Any] = _numpy_rng_globals()
 
 
 class CheckpointError(RuntimeError):
@@ -102,11 +131,34 @@ def run_dir_of(target: str | os.PathLike[str]) -> Path | None:
     return path.parent.parent if path.parent.name == "checkpoints" else None
 
 
+def safe_torch_load(path: Path) -> Any:
+    """``torch.load`` restricted to :data:`CHECKPOINT_GLOBALS` (see the module docstring).
+
+    Raises :class:`CheckpointError` naming the file and what it tried to build when the file
+    references anything outside the allowlist; nothing it names is imported or called.
+    """
+    try:
+        with torch.serialization.safe_globals(CHECKPOINT_GLOBALS):
+            return torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        found = _GLOBAL.search(str(exc))
+        if found is None:
+            raise
+        raise CheckpointError(
+            f"{path} refers to {found.group(1)}, which a checkpoint may not hold (only tensors, "
+            "numpy RNG state and plain containers are loaded); nothing in it was run. Load only "
+            "checkpoints from sources you trust"
+        ) from None
+
+
 def load_checkpoint(target: str | os.PathLike[str]) -> tuple[Path, dict[str, Any]]:
-    """Read a checkpoint; a missing, truncated or foreign file raises :class:`CheckpointError`."""
+    """Read a checkpoint; a missing, truncated, foreign or unsafe file raises
+    :class:`CheckpointError`."""
     path = resolve_checkpoint(target)
     try:
-        payload = torch.load(path, map_location="cpu", weights_only=False)
+        payload = safe_torch_load(path)
+    except CheckpointError:
+        raise
     except (EOFError, RuntimeError, pickle.UnpicklingError, zipfile.BadZipFile, OSError) as exc:
         raise CheckpointError(
             f"checkpoint {path} is unreadable ({type(exc).__name__}: {exc}); it may be truncated "

@@ -9,13 +9,12 @@ from curriculum_rl.train.collection import EnvWorkerError
 from curriculum_rl.train.ppo import TrainingDivergedError
 from curriculum_rl.train.run_dir import load_events, read_metrics
 from curriculum_rl.train.trainer import train
-from tests.helpers import TINY, add_test_plugin, compose, require_pointmass
+from tests.helpers import TINY, RunsCode, compose
 
 
 @pytest.fixture(autouse=True)
-def faulty(monkeypatch):
-    require_pointmass()
-    add_test_plugin(monkeypatch, "faulty", "faulty_task:PLUGIN")
+def _faulty_task(faulty):
+    """Every test here may use the ``faulty`` task."""
 
 
 def cfg(*extra):
@@ -82,3 +81,17 @@ def test_missing_and_corrupt_checkpoints_give_clear_errors(tmp_path):
         load_checkpoint(tmp_path)
     with pytest.raises(CheckpointError, match="unreadable"):
         train(cfg("total_frames=800", f"resume={tmp_path}"), tmp_path / "run")
+
+
+def test_a_crafted_checkpoint_is_refused_without_running(tmp_path):
+    """Checkpoints are shared: loading one may build only tensors, numpy RNG state and plain
+    containers, so one that names a callable fails before anything in it runs."""
+    import torch
+
+    marker = tmp_path / "ran"
+    path = tmp_path / "checkpoints" / "ckpt_000000000100.pt"
+    path.parent.mkdir()
+    torch.save({"format": 1, "actor": {}, "config": RunsCode(str(marker))}, path)
+    with pytest.raises(CheckpointError, match=r"refers to posix\.system.*nothing in it was run"):
+        load_checkpoint(tmp_path)
+    assert not marker.exists()
