@@ -41,6 +41,7 @@ import mujoco
 import numpy as np
 
 from curriculum_rl.envs.batched import CONDITION
+from curriculum_rl.envs.mujoco_batch import muscle_ctrl
 from curriculum_rl.envs.rowops import column_stack, rotate_rows_each, row_norm
 from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.baoding import model as scene_lib
@@ -73,7 +74,7 @@ OBS_LAYOUT: dict[str, dict[str, slice]] = {
 }
 OBS_SIZE = {name: layout["act"].stop for name, layout in OBS_LAYOUT.items()}
 
-# noise_fingers: thumb joints (qpos 4-6) get U(+-10 deg n), finger flexions U(0, 30 deg n).
+# noise_fingers: thumb joints (qpos 4-6) get one U(+-10 deg n), finger flexions one U(0, 30 deg n).
 _THUMB_NOISE_JOINTS = np.array([4, 5, 6])
 _FINGER_FLEXION_JOINTS = np.array([7, 9, 10, 11, 13, 14, 15, 17, 18, 19, 21, 22])
 _TASK_CODE = {"hold": HOLD, "cw": CW, "ccw": CCW}
@@ -84,8 +85,8 @@ _ZERO_COUNTER = np.zeros(1, dtype=np.int64)
 _U_TASK, _U_RSI, _U_PHASE, _U_OVERLAP, _U_ANGLE, _U_XR, _U_YR, _U_PERIOD = range(8)
 _U_MASS, _U_RADIUS, _U_FRICTION = 8, 10, 12
 _U_THUMB = _U_FRICTION + 6
-_U_FINGERS = _U_THUMB + _THUMB_NOISE_JOINTS.size
-_U_SIZE = _U_FINGERS + _FINGER_FLEXION_JOINTS.size
+_U_FINGERS = _U_THUMB + 1
+_U_SIZE = _U_FINGERS + 1
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,10 @@ class BaodingEnv(HandTaskEnv):
         self.drop_threshold = np.zeros(n)
         self.success_radius = np.zeros(n)
         self.period = np.zeros(n)
+        # Control steps the target trajectory runs ahead of the episode's step counter (1 after
+        # the reference RSI's zero-action step, else 0).
+        self.target_lead = np.zeros(n, dtype=np.int64)
+        self._rsi_ctrl = muscle_ctrl(np.zeros(NU), cfg.action_mapping)
         # Ball physics currently in each model: radius, mass, friction (3), per ball.
         self.ball_physics = np.tile(self._nominal_ball(), (n, 2, 1))
         # Post-step buffers filled by the physics workers (besides qpos, qvel, act, muscle).
@@ -167,8 +172,8 @@ class BaodingEnv(HandTaskEnv):
     # ---------------------------------------------------------------------------- internals
 
     def _physics(self, idx: np.ndarray, sel: Rows) -> np.ndarray:
-        # This step's targets: counter before the increment.
-        self._place_targets(sel, self.counter[sel])
+        # This step's targets: counter before the increment (plus the RSI step's lead).
+        self._place_targets(sel, self.counter[sel] + self.target_lead[sel])
         return super()._physics(idx, sel)
 
     def _episode_stats(self) -> dict[str, np.ndarray]:
@@ -197,10 +202,14 @@ class BaodingEnv(HandTaskEnv):
         phys[:, 2:] = NOMINAL_BALL_FRICTION + plan.friction_delta * (
             2.0 * u[_U_FRICTION : _U_FRICTION + 6].reshape(2, 3) - 1.0
         )
-        thumb_noise = 2.0 * u[_U_THUMB : _U_THUMB + _THUMB_NOISE_JOINTS.size] - 1.0
-        finger_noise = u[_U_FINGERS : _U_FINGERS + _FINGER_FLEXION_JOINTS.size]
+        thumb_noise = 2.0 * u[_U_THUMB] - 1.0  # one draw for the thumb, one for the fingers (F4)
+        finger_noise = u[_U_FINGERS]
+        reference_rsi = self.config.rsi == "reference"
+        # Reference RSI: every episode of an RSI stage gets the random phase; only the ball
+        # relocation is drawn with rsi_probability. "above_hand": both only when drawn.
+        phased = p.rsi_probability > 0.0 and (reference_rsi or rsi)
 
-        if rsi:
+        if phased:
             theta0 = START_ANGLE + math.pi * (2.0 * u[_U_PHASE] - 1.0)
         elif overlap:
             theta0 = START_ANGLE
@@ -219,9 +228,12 @@ class BaodingEnv(HandTaskEnv):
 
         if (phys != self.ball_physics[i]).any():
             own = self.sim.writable_model(i)
+            derived = self.config.ball_physics == "myosuite_3"
             for b in range(2):
                 if (phys[b] != self.ball_physics[i, b]).any():
-                    scene_lib.set_ball_physics(own, self.scene, b, *phys[b, :2], phys[b, 2:])
+                    scene_lib.set_ball_physics(
+                        own, self.scene, b, *phys[b, :2], phys[b, 2:], derived=derived
+                    )
             self.ball_physics[i] = phys
         m, d = self.sim.models[i], self.sim.datas[i]
         self.sim.reset_data(i)
@@ -231,7 +243,10 @@ class BaodingEnv(HandTaskEnv):
         q[_FINGER_FLEXION_JOINTS] += math.radians(30.0) * n * finger_noise
         d.qpos[:NJ] = q
         self._place_targets(np.array([i]), _ZERO_COUNTER)
-        if rsi:
+        self.target_lead[i] = 0
+        if rsi and reference_rsi:
+            self._rsi_zero_step(i, m, d)
+        elif rsi:
             mujoco.mj_kinematics(m, d)
             self._balls_on_targets(i, m, d)
         self._capture(i)
@@ -252,8 +267,26 @@ class BaodingEnv(HandTaskEnv):
             weights=np.array(weights, dtype=np.float64),
         )
 
+    def _rsi_zero_step(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """The reference's RSI: one zero-action control step from the start state, then the
+        balls' (x, y) onto the targets' (x, y) as that step's observation shows them, with the
+        balls' start height and the hand's start pose and velocities restored; the muscle
+        activation of the step is kept and the target trajectory stays one step ahead."""
+        qpos, qvel = d.qpos.copy(), d.qvel.copy()
+        d.ctrl[:] = self._rsi_ctrl
+        mujoco.mj_step(m, d, self.frame_skip)
+        mujoco.mj_kinematics(m, d)  # the observation's post-step kinematics
+        trap = self.scene.trapezium
+        targets = d.xpos[trap] + self.target_local[i] @ d.xmat[trap].reshape(3, 3).T
+        for b, adr in enumerate(self.scene.ball_qpos):
+            qpos[adr : adr + 2] = targets[b, :2]
+        d.qpos[:] = qpos
+        d.qvel[:] = qvel
+        self.target_lead[i] = 1
+
     def _balls_on_targets(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        """RSI: put each ball at its target's (x, y), resting ``RSI_CLEARANCE`` above the hand."""
+        """RSI ``above_hand``: put each ball at its target's (x, y), resting ``RSI_CLEARANCE``
+        above the hand."""
         trap = self.scene.trapezium
         targets = d.xpos[trap] + self.target_local[i] @ d.xmat[trap].reshape(3, 3).T
         for b in range(2):

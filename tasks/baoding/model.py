@@ -193,19 +193,27 @@ def set_ball_physics(
     radius: float,
     mass: float,
     friction: tuple[float, float, float] | np.ndarray,
+    derived: bool = True,
 ) -> None:
-    """Give ball ``ball`` (0 or 1) of ``model`` a new radius, mass and friction, consistently.
+    """Give ball ``ball`` (0 or 1) of ``model`` a new radius, mass and friction.
 
-    Besides the geom and body fields, what ``mj_setConst`` and the compiler derive from them is
-    written in closed form, exact for a centred sphere on a free joint: the geom's bounding
-    sphere, AABB and BVH node (half-size r), the dofs' diagonal inertia ``dof_M0`` (m, m, m, I,
-    I, I), ``dof_invweight0``/``body_invweight0`` (1/m, 1/I), ``dof_length`` (r for the rotations),
-    the ball's and the world's subtree mass, the world-COM offsets of COM-tracking cameras and
-    lights on the world body, and the statistics ``meaninertia`` (it scales the solver's
-    convergence test) and ``meanmass``.
+    ``derived=False`` writes only ``geom_size``, ``body_mass`` and ``geom_friction``, as the 2022
+    code that trained and scored the MyoChallenge winner did (it skipped ``mj_setConst``, so the
+    inertia and every derived constant keep the nominal ball's values). ``derived=True`` (as
+    MyoSuite 3.0, which recompiles the balls) also writes what ``mj_setConst`` and the compiler
+    derive from them, in closed form, exact for a centred sphere on a free joint: the geom's
+    bounding sphere, AABB and BVH node (half-size r), the dofs' diagonal inertia ``dof_M0`` (m,
+    m, m, I, I, I), ``dof_invweight0``/``body_invweight0`` (1/m, 1/I), ``dof_length`` (r for the
+    rotations), the ball's and the world's subtree mass, the world-COM offsets of COM-tracking
+    cameras and lights on the world body, and the statistics ``meaninertia`` (it scales the
+    solver's convergence test) and ``meanmass``.
     """
     g, b = int(scene.ball_geom[ball]), int(scene.ball_body[ball])
     model.geom_size[g, 0] = radius
+    if not derived:
+        model.geom_friction[g] = friction
+        model.body_mass[b] = mass
+        return
     model.geom_rbound[g] = radius
     model.geom_aabb[g, 3:] = radius
     model.bvh_aabb[model.body_bvhadr[b], 3:] = radius

@@ -28,6 +28,9 @@ STATIC = math.inf
 # Default start angle of target 1 (and of ball 1's place on the palm); target 2 is opposite.
 START_ANGLE = 0.75 * math.pi
 
+RSI_MODES = ("reference", "above_hand")
+BALL_PHYSICS = ("reference_2022", "myosuite_3")
+
 # Nominal ball (the legacy model's): radius (m), mass (kg), sliding/torsional/rolling friction.
 NOMINAL_BALL_RADIUS = 0.022
 NOMINAL_BALL_MASS = 0.043
@@ -42,7 +45,9 @@ class BaodingParams:
     period: float | Range = 5.0
     # "ccw", "cw", "hold" or "random" (uniform over the three, drawn per episode).
     task: str = "ccw"
-    # P(reference-state init): both start angles get a U(-pi, pi) phase, balls go on the targets.
+    # Reference-state init: > 0 enables it (both start angles get a U(-pi, pi) phase in every
+    # episode); the balls are relocated onto the targets with this probability (see
+    # BaodingEnvConfig.rsi).
     rsi_probability: float = 0.0
     # Without RSI: target-1 start angle = 3pi/4 + U(-L, L), balls at default; None = U(0, 2pi).
     init_angle_limit: float | None = 0.0
@@ -58,7 +63,7 @@ class BaodingParams:
     ball_radius: Range = (NOMINAL_BALL_RADIUS, NOMINAL_BALL_RADIUS)
     # Friction = nominal (1, 0.005, 1e-4) + U(-delta, delta) per coefficient, ball and episode.
     ball_friction_delta: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    # noise_fingers n: thumb joints 4-6 +U(+-10deg n), finger flexions +U(0, 30deg n) at reset.
+    # noise_fingers n: thumb joints 4-6 + one U(+-10deg n), finger flexions + one U(0, 30deg n).
     finger_noise: float = 0.0
     # The episode ends when either ball's centre is below this world height (m).
     drop_threshold: float = 1.3
@@ -128,6 +133,25 @@ class BaodingEnvConfig(HandEnvConfig):
     frame_skip: int = 10
     # Control steps per episode (truncation).
     episode_steps: int = 200
+    # RSI as the reference code ran it ("reference": a random phase in every episode of an RSI
+    # stage; with rsi_probability one zero-action step, then the balls' x, y onto the targets
+    # at their start height, the hand back at its start pose, the step's muscle activation
+    # kept) or "above_hand" (phase and relocation together with rsi_probability, balls put
+    # RSI_CLEARANCE above the nearest hand collider, no zero-action step).
+    rsi: str = "reference"
+    # Ball randomisation: "reference_2022" (mass, size and friction written, derived constants
+    # left at the nominal ball's, as the code that trained and scored the winner) or
+    # "myosuite_3" (derived constants recomputed, as MyoSuite 3.0 recompiles the balls).
+    ball_physics: str = "reference_2022"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.rsi not in RSI_MODES:
+            raise ValueError(f"rsi must be one of {RSI_MODES}, got {self.rsi!r}")
+        if self.ball_physics not in BALL_PHYSICS:
+            raise ValueError(
+                f"ball_physics must be one of {BALL_PHYSICS}, got {self.ball_physics!r}"
+            )
 
 
 # Table 1 of the paper (Phase I: the CCW task, nominal physics, targets starting on the balls).
@@ -154,6 +178,6 @@ PHASE_2 = BaodingParams(
     ball_mass=(0.030, 0.300),
     ball_radius=(0.018, 0.024),
     ball_friction_delta=(0.2, 0.001, 2e-5),
-    drop_threshold=1.3,
+    drop_threshold=1.25,  # the official P2 env's (and the lineage's steps 15-32); Table 1: 1.3
     success_radius=0.015,
 )

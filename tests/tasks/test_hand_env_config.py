@@ -18,7 +18,7 @@ HAND_FIELDS = (
 )  # fmt: skip
 # Per task: (frame_skip, episode_steps, hand build, extra fields with their defaults).
 TASKS = {
-    "baoding": (10, 200, myohand.LEGACY, {}),
+    "baoding": (10, 200, myohand.LEGACY, {"rsi": "reference", "ball_physics": "reference_2022"}),
     "hand_pose": (10, 100, myohand.COMPOSED, {}),
     "hand_reach": (10, 100, myohand.COMPOSED, {}),
     "pen": (5, 100, myohand.LEGACY, {"object_hinge_armature": 1e-6}),
@@ -59,6 +59,13 @@ def test_cli_overrides_and_validation(task: str) -> None:
             resolve_env_config(plugin, bad)
     with pytest.raises(ConfigError, match="task.env keys"):
         resolve_env_config(plugin, {"hand_colision": "palm"})
+    if task == "baoding":
+        for bad, message in (
+            ({"rsi": "settle"}, "rsi must be one of"),
+            ({"ball_physics": "recompiled"}, "ball_physics must be one of"),
+        ):
+            with pytest.raises(ValueError, match=message):
+                resolve_env_config(plugin, bad)
     if "object_hinge_armature" in TASKS[task][3]:
         with pytest.raises(ValueError, match="object_hinge_armature must be >= 0"):
             resolve_env_config(plugin, {"object_hinge_armature": -1.0})

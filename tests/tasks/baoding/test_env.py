@@ -192,8 +192,65 @@ def test_start_angle_rules(make_env) -> None:
     assert np.ptp(np.cos(angles["rsi"])) > 1.5
 
 
-def test_rsi_puts_the_balls_on_the_targets(make_env) -> None:
-    env = make_env(6, dataclasses.replace(PHASE_1, rsi_probability=1.0))
+def _zero_action_step(env, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Env ``i``'s start state after one zero-action control step, computed apart from the env:
+    ``(targets' world x, y [2, 2], muscle activations [39])``."""
+    m = env.sim.models[i]
+    d = mujoco.MjData(m)
+    d.qpos[: myohand.NUM_JOINTS] = myohand.palm_up_qpos()
+    d.ctrl[:] = 1.0 / (1.0 + math.exp(2.5))  # the sigmoid map of a = 0
+    mujoco.mj_step(m, d, 10)
+    mujoco.mj_kinematics(m, d)
+    trap = env.scene.trapezium
+    local = bm.target_local(env.theta0[i] + np.array([0.0, -math.pi]), 0.025, 0.028)
+    targets = d.xpos[trap] + local @ d.xmat[trap].reshape(3, 3).T
+    return targets[:, :2], d.act.copy()
+
+
+def test_reference_rsi_relocates_the_balls_after_one_zero_action_step(make_env) -> None:
+    """F1: the balls' x, y go where the targets were after one zero-action step, at their start
+    height; the hand is back at its start pose with zero velocity and that step's activation."""
+    env = make_env(4, dataclasses.replace(NO_DROP, period=20.0, rsi_probability=1.0))
+    obs = env.reset()
+    start_z = env.scene.ball_start[:, 2]
+    for i in range(4):
+        targets_xy, act = _zero_action_step(env, i)
+        for b, adr in enumerate(env.scene.ball_qpos):
+            assert env.qpos[i, adr : adr + 2] == pytest.approx(targets_xy[b], abs=1e-9)
+            assert env.qpos[i, adr + 2] == pytest.approx(start_z[b], abs=1e-12)
+        assert obs[i, J["hand_qpos"]] == pytest.approx(myohand.palm_up_qpos(), abs=1e-6)
+        assert not env.qvel[i].any()
+        assert obs[i, J["act"]] == pytest.approx(act, abs=1e-6) and act.min() > 0.0
+        # The reset observation shows the targets on the start pose: a few mm from the balls,
+        # since the hand moved during the zero-action step.
+        for b in (1, 2):
+            assert np.abs(obs[i, J[f"target{b}_err"]][:2]).max() < 5e-3
+    # The trajectory runs one step ahead: step 1 aims at counter 1, and 200 agent steps remain.
+    first = env.step(np.zeros((4, 39)))
+    angle = target_angle(target_local(env, first.observation, 0), 0.025, 0.028)
+    expected = env.theta0[0] + 2.0 * math.pi * DT / 20.0 * np.array([1.0, 1.0]) - [0.0, math.pi]
+    assert wrap(angle - expected) == pytest.approx(0.0, abs=1e-6)
+    for _ in range(199):
+        result = env.step(np.zeros((4, 39)))
+    assert result.truncated.all() and (result.episode["episode_length"] == 200).all()
+
+
+def test_reference_rsi_gives_every_episode_a_random_phase(make_env) -> None:
+    """F1: in an RSI stage the random phase applies in every episode; rsi_probability gates only
+    the relocation (the other episodes start with the balls at their default places)."""
+    env = make_env(32, dataclasses.replace(PHASE_1, rsi_probability=0.5))
+    env.reset()
+    assert np.ptp(np.cos(env.theta0)) > 1.5
+    relocated = env.target_lead == 1
+    assert 4 < relocated.sum() < 28
+    default = env.scene.ball_start
+    for i in np.flatnonzero(~relocated):
+        for b, adr in enumerate(env.scene.ball_qpos):
+            assert env.qpos[i, adr : adr + 3] == pytest.approx(default[b], abs=1e-12)
+
+
+def test_above_hand_rsi_puts_the_balls_on_the_targets(make_env) -> None:
+    env = make_env(6, dataclasses.replace(PHASE_1, rsi_probability=1.0), rsi="above_hand")
     obs = env.reset()
     for b in (1, 2):
         err = obs[:, J[f"target{b}_err"]]
@@ -205,15 +262,19 @@ def test_rsi_puts_the_balls_on_the_targets(make_env) -> None:
             gap = min(mujoco.mj_geomDistance(m, d, int(b), int(h), 0.1, None)
                       for h in env.scene.hand_geoms)  # fmt: skip
             assert 0.005 - 1e-6 <= gap <= 0.005 + 2e-5  # the clearance, to 0.01 mm above
+    assert not env.target_lead.any()
     for _ in range(3):
         result = env.step(np.full((6, 39), -1.0))
     assert not result.terminated.any()
 
 
 def test_finger_noise(make_env) -> None:
+    """F4: one draw for the three thumb joints, one for the twelve finger flexions."""
     env = make_env(8, dataclasses.replace(PHASE_1, finger_noise=1.0))
     q = env.reset()[:, J["hand_qpos"]].astype(np.float64)
     thumb, fingers = [4, 5, 6], [7, 9, 10, 11, 13, 14, 15, 17, 18, 19, 21, 22]
+    assert np.ptp(q[:, thumb], axis=1) == pytest.approx(0.0, abs=1e-6)
+    assert np.ptp(q[:, fingers], axis=1) == pytest.approx(0.0, abs=1e-6)
     assert np.abs(q[:, thumb]).max() <= math.radians(10) + 1e-6
     assert q[:, fingers].min() >= 0.0 and q[:, fingers].max() <= math.radians(30) + 1e-6
     assert np.abs(q[:, thumb]).max() > math.radians(5) and q[:, fingers].max() > math.radians(20)
@@ -330,8 +391,8 @@ def test_random_task_draws_all_conditions(make_env) -> None:
     assert r.episode[CONDITION] == pytest.approx(env.condition)
 
 
-def test_domain_randomisation_is_consistent(make_env) -> None:
-    env = make_env(2, PHASE_2)
+def test_domain_randomisation_myosuite_3_is_consistent(make_env) -> None:
+    env = make_env(2, PHASE_2, ball_physics="myosuite_3")
     env.reset()
     spec = bm.build_baoding_spec()
     for i in range(2):
@@ -353,6 +414,29 @@ def test_domain_randomisation_is_consistent(make_env) -> None:
     env1 = make_env(2, PHASE_1)
     env1.reset()
     assert all(m is env1.sim.base_model for m in env1.sim.models)
+
+
+def test_domain_randomisation_reference_2022_writes_only_mass_size_friction(make_env) -> None:
+    """F2 (the default): the 2022 code skipped mj_setConst, so everything derived from the
+    balls keeps the nominal ball's values."""
+    env = make_env(2, PHASE_2)
+    env.reset()
+    nominal = env.sim.base_model
+    for i in range(2):
+        m = env.sim.models[i]
+        assert m is not nominal
+        for b in range(2):
+            g, body = env.scene.ball_geom[b], env.scene.ball_body[b]
+            radius, mass, *friction = env.ball_physics[i, b]
+            assert (m.geom_size[g, 0], m.body_mass[body]) == (radius, mass)
+            assert m.geom_friction[g] == pytest.approx(friction, abs=0)
+        changed = {"geom_size", "body_mass", "geom_friction"}
+        for field in ("geom_size", "geom_rbound", "geom_aabb", "geom_friction", "body_mass",
+                      "body_inertia", "body_invweight0", "dof_invweight0", "dof_M0",
+                      "body_subtreemass", "bvh_aabb"):  # fmt: skip
+            same = np.array_equal(getattr(m, field), getattr(nominal, field))
+            assert same != (field in changed), field
+        assert m.stat.meaninertia == nominal.stat.meaninertia
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:

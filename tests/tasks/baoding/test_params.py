@@ -25,7 +25,9 @@ def friction_range(p: BaodingParams, k: int) -> tuple[float, float]:
 
 # Table 1 of the paper, in its units (cm for lengths): (phase I, phase II).
 TABLE_1 = {
-    "drop threshold (m)": ((1.3, 1.3), lambda p: (p.drop_threshold, p.drop_threshold)),
+    # Phase II: 1.25, the official P2 env's default, which the reference code used (Table 1 says
+    # 1.3; see fidelity-audit F3).
+    "drop threshold (m)": ((1.3, 1.3), (1.25, 1.25), lambda p: (p.drop_threshold,) * 2),
     "target threshold eps (cm)": ((1.5, 1.5), lambda p: (100 * p.success_radius,) * 2),
     "radius x (cm)": ((2.5, 2.5), (2.0, 3.0), lambda p: tuple(100 * v for v in p.x_radius)),
     "radius y (cm)": ((2.8, 2.8), (2.2, 3.2), lambda p: tuple(100 * v for v in p.y_radius)),
