@@ -126,6 +126,15 @@ def _run(cfg: Any) -> Any:
             from curriculum_rl.train.checkpoint import run_dir_of
 
             run_dir = run_dir_of(cfg.resume) or run_dir
+        if cfg.get("init_from"):
+            # init_from takes the network sizes from its checkpoint; only here is it known
+            # which of them the command line set (a conflict is an error, not an override).
+            from hydra.core.override_parser.overrides_parser import OverridesParser
+
+            from curriculum_rl.train.trainer import check_init_from
+
+            given = OverridesParser.create().parse_overrides(list(HydraConfig.get().overrides.task))
+            check_init_from(cfg, Path(run_dir), {o.key_or_group for o in given})
         return commands.train_command(cfg, Path(run_dir))
     if mode == "eval":
         return commands.evaluate_command(cfg, Path(run_dir))

@@ -40,6 +40,12 @@ class CurriculumConfig:
     reset_optimizer: bool = False
     # Reset observation/reward normalisation at every transition (the reference kept it).
     reset_normalizer: bool = False
+    # Weights a stage starts from: `best` = the previous stage's best evaluation (its weights,
+    # normaliser, optimizer and reward-scaler state; the reference loaded each step's best
+    # model), `current` = the weights at promotion.
+    handoff: str = "best"
+    # Stage a new run starts at (name or index; null = the first). Ignored on resume.
+    start_stage: str | None = None
 
 
 @dataclass
@@ -189,6 +195,12 @@ class Config:
     # Continue a run: a run directory (its latest checkpoint) or a checkpoint file; `auto`
     # continues run_dir if it holds a checkpoint and starts fresh otherwise (SLURM requeues).
     resume: str | None = None
+    # Start a NEW run (frames 0, fresh counters) from a checkpoint file or run directory (its
+    # latest checkpoint): its actor, critic (with the observation normaliser), reward-scaler
+    # statistics and, where the shapes match, optimizer state; the network sizes (algo.lstm_*,
+    # mlp_hidden, log_std_init) come from its config. Not with `resume` (with `resume=auto` a
+    # run directory that holds a checkpoint is resumed instead).
+    init_from: str | None = None
     # Torch device of the learner.
     device: str = "cpu"
     # Options of mode=eval.

@@ -24,6 +24,12 @@ class StageRecord:
         reason: why it ended (the criterion's reason), if it did.
         metric: the metric that promoted, if any.
         value: its value at promotion.
+        handoff: which weights the stage started from: ``best`` (the previous stage's best
+            evaluated snapshot) or ``current`` (the weights at promotion); ``None`` for a run's
+            first stage.
+        handoff_frame: global frame count of those weights (the best evaluation's, or the
+            promotion's).
+        handoff_value: the previous stage's promotion metric at that frame, if evaluated.
     """
 
     index: int
@@ -33,6 +39,9 @@ class StageRecord:
     reason: str | None = None
     metric: str | None = None
     value: float | None = None
+    handoff: str | None = None
+    handoff_frame: int | None = None
+    handoff_value: float | None = None
 
 
 @dataclass(frozen=True)
@@ -91,6 +100,32 @@ class Curriculum:
         """Whether the cursor is on the last stage."""
         return self.index == len(self.stages) - 1
 
+    def stage_index(self, ref: str | int) -> int:
+        """The index of a stage given by name or index (``3`` or ``"3"``)."""
+        names = [s.name for s in self.stages]
+        if isinstance(ref, str) and ref in names:
+            return names.index(ref)
+        text = str(ref).strip()
+        if text.isdigit() and int(text) < len(names):
+            return int(text)
+        raise ValueError(
+            f"no stage {ref!r}; give a stage name or an index 0-{len(names) - 1}; stages: "
+            f"{', '.join(names)}"
+        )
+
+    def start_at(self, index: int, global_frames: int = 0) -> None:
+        """Put the cursor on stage ``index`` with a fresh timeline (a run that starts mid-way)."""
+        if not 0 <= index < len(self.stages):
+            raise ValueError(f"stage index {index} out of range 0-{len(self.stages) - 1}")
+        self.index, self.mastered_last = index, False
+        self.stage.criterion.reset()
+        self.timeline = [StageRecord(index, self.stage.name, global_frames)]
+
+    def record_handoff(self, handoff: str, frame: int | None, value: float | None) -> None:
+        """Note in the current stage's timeline record which weights it started from."""
+        record = self.timeline[-1]
+        record.handoff, record.handoff_frame, record.handoff_value = handoff, frame, value
+
     @property
     def stage_start_frame(self) -> int:
         """Global frame count at which the current stage started."""
@@ -141,7 +176,10 @@ class Curriculum:
         }
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        """Restore :meth:`state_dict`; the stage list must be the one the state was saved with."""
+        """Restore :meth:`state_dict`; the stage list must be the one the state was saved with.
+
+        Timelines saved before a :class:`StageRecord` field existed load with its default.
+        """
         names = [s.name for s in self.stages]
         if list(state["stage_names"]) != names:
             raise ValueError(
@@ -152,4 +190,7 @@ class Curriculum:
         self.mastered_last = bool(state["mastered_last"])
         self.stage.criterion.reset()
         self.stage.criterion.load_state_dict(state["criterion"])
-        self.timeline = [StageRecord(**r) for r in state["timeline"]]
+        known = set(StageRecord.__dataclass_fields__)
+        self.timeline = [
+            StageRecord(**{k: v for k, v in r.items() if k in known}) for r in state["timeline"]
+        ]

@@ -2,20 +2,26 @@
 curriculum, in one readable loop.
 
 Loop: collect a batch → count frames per stage → scale rewards → advantages → PPO epochs →
-update normalisation → every ``eval.every_frames``: evaluate, ``curriculum.observe``, transition
-if promoted → checkpoint and log. Faults (non-finite values, dead env workers) stop the run with
-a clear message and keep the last good checkpoint.
+update normalisation → every ``eval.every_frames``: evaluate (keeping a snapshot of the stage's
+best evaluation), ``curriculum.observe``, transition if promoted (the next stage starts from that
+snapshot with ``curriculum.handoff=best``) → checkpoint and log. Faults (non-finite values, dead
+env workers) stop the run with a clear message and keep the last good checkpoint.
+
+A run can also start mid-curriculum (``curriculum.start_stage``) and from another run's
+weights (``init_from``): a new run, frames 0, whose networks, normaliser, reward-scaler
+statistics and (shapes permitting) optimizer state come from the checkpoint.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import random
 import signal
 import sys
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,7 +38,7 @@ from curriculum_rl.build import (
     to_container,
 )
 from curriculum_rl.curriculum.curriculum import Curriculum
-from curriculum_rl.curriculum.transition import StageTransition
+from curriculum_rl.curriculum.transition import HANDOFFS, StageTransition
 from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE
 from curriculum_rl.models.normalization import RewardScaler, RunningMeanStd
 from curriculum_rl.models.policy import CollectorPolicy
@@ -101,6 +107,49 @@ def build_networks(cfg: Any, obs_dim: int, act_dim: int) -> tuple[RecurrentActor
     return actor, critic
 
 
+# Network sizes a checkpoint's weights fix: init_from takes them from the checkpoint's config.
+ARCHITECTURE_KEYS = ("lstm_hidden", "lstm_layers", "mlp_hidden", "log_std_init")
+
+
+def resolve_resume(cfg: Any, run_dir: str | Path) -> str | None:
+    """What a run resumes from: ``cfg.resume``; ``auto`` = ``run_dir`` if it holds a checkpoint."""
+    resume = cfg.get("resume")
+    if resume == "auto":  # continue this run directory if it has a checkpoint (requeues)
+        found = list_checkpoints(Path(run_dir).expanduser() / "checkpoints")
+        return str(run_dir) if found else None
+    return str(resume) if resume else None
+
+
+def architecture_changes(
+    cfg: Any, saved: Mapping[str, Any], source: Path, explicit: Collection[str] = ()
+) -> dict[str, Any]:
+    """The network sizes of a checkpoint's config (``saved``) that differ from ``cfg.algo``.
+
+    A differing key set on the command line (``explicit``, e.g. ``{"algo.lstm_hidden"}``) is a
+    :class:`ConfigError`: the checkpoint's weights fix it.
+    """
+    changes = {}
+    for key in ARCHITECTURE_KEYS:
+        theirs, ours = saved["algo"].get(key), to_container(cfg.algo[key])
+        if theirs is None or theirs == ours:
+            continue
+        if f"algo.{key}" in explicit:
+            raise ConfigError(
+                f"algo.{key}={ours} conflicts with init_from={source}, whose networks have "
+                f"algo.{key}={theirs}; leave algo.{key} unset (it is taken from the checkpoint)"
+            )
+        changes[key] = theirs
+    return changes
+
+
+def check_init_from(cfg: Any, run_dir: str | Path, explicit: Collection[str]) -> None:
+    """Fail before any work if the command line sets network sizes ``init_from`` conflicts with
+    (the trainer itself takes the checkpoint's sizes; only the command line knows what was set)."""
+    if cfg.get("init_from") and not resolve_resume(cfg, run_dir):
+        path, payload = load_checkpoint(cfg.init_from)
+        architecture_changes(cfg, payload["config"], path, explicit)
+
+
 def recurrent_state_spec(actor: RecurrentActor, critic: RecurrentCritic) -> dict[str, tuple]:
     """The recurrent-state entries the envs must zero at episode starts."""
     a, c = actor.trunk.state_shape, critic.trunk.state_shape
@@ -111,22 +160,30 @@ class Trainer:
     """One run. Use :func:`train`; the class exists to keep the loop's helpers together."""
 
     def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
-        self.cfg = cfg
         self.run = RunDir(run_dir)
         torch.set_num_threads(int(cfg.collector.torch_threads))
         self.plugin: TaskPlugin = load_task(cfg.task.name)
         self.env_config = resolve_env_config(self.plugin, cfg.task.get("env"))
         self.curriculum: Curriculum = build_curriculum(self.plugin, cfg.curriculum)
+        resume = resolve_resume(cfg, self.run.root)
+        handoff = _check_start_options(cfg)
+        self.resume_payload, init_source = None, None
+        if resume:
+            path, self.resume_payload = load_checkpoint(resume)
+            if self.resume_payload["config"].get("init_from"):
+                # a run started from another run's weights keeps that checkpoint's sizes
+                cfg = self._adopt_architecture(cfg, path, self.resume_payload)
+            self.cfg = cfg
+            self._check_resume_compatible(path, self.resume_payload)
+        else:
+            self._start_at(cfg.curriculum.get("start_stage"))
+            if cfg.get("init_from"):
+                init_source = load_checkpoint(cfg.init_from)
+                cfg = self._adopt_architecture(cfg, *init_source)
+        self.cfg = cfg
         self.base_algo = to_container(cfg.algo)
         self._check_batch_shapes(self.curriculum.algo_settings(self.base_algo))
         self.counters = Counters()
-        self.resume_payload = None
-        resume = cfg.get("resume")
-        if resume == "auto":  # continue this run directory if it has a checkpoint (requeues)
-            resume = str(self.run.root) if list_checkpoints(self.run.checkpoints) else None
-        if resume:
-            path, self.resume_payload = load_checkpoint(resume)
-            self._check_resume_compatible(path, self.resume_payload)
         self._seed(int(cfg.seed))
         probe = self.plugin.make_env(1, self.curriculum.stage.params, self.env_config, 0)
         obs_dim, act_dim = probe.observation_size, probe.action_size
@@ -138,12 +195,18 @@ class Trainer:
         self.reward_scaler = RewardScaler(
             num_envs, float(cfg.algo.gamma), clip=float(cfg.algo.reward_clip)
         )
+        # The current stage's best evaluated learner state (see _track_stage_best).
+        self.stage_best: dict[str, Any] | None = None
+        self._init_event: dict[str, Any] | None = None
         if self.resume_payload is not None:
             self._restore(self.resume_payload)
+        elif init_source is not None:  # a new run from another run's learner state
+            self._init_event = self._init_from(*init_source, obs_dim, act_dim)
         self.transition = StageTransition(
             reset_optimizer=bool(cfg.curriculum.reset_optimizer),
             reset_normalizer=bool(cfg.curriculum.reset_normalizer),
             checkpoint=bool(cfg.checkpoint.on_transition),
+            handoff=handoff,
         )
         self._transition_ckpts: set[Path] = set()
         self.logger = MetricsLogger(
@@ -203,9 +266,139 @@ class Trainer:
         self.ppo.load_state_dict(payload["optimizer"])
         self.reward_scaler.load_state_dict(payload["reward_scaler"])
         self.counters = Counters(**payload["counters"])
+        self.stage_best = payload.get("stage_best")  # absent in checkpoints before hand-offs
         set_rng_state(payload["rng"])
 
+    def _start_at(self, ref: str | int | None) -> None:
+        """Put a new run's curriculum on ``curriculum.start_stage`` (name or index)."""
+        if ref is None:
+            return
+        try:
+            self.curriculum.start_at(self.curriculum.stage_index(ref))
+        except ValueError as exc:
+            raise ConfigError(f"curriculum.start_stage={ref!r}: {exc}") from exc
+
+    def _adopt_architecture(
+        self, cfg: DictConfig, path: Path, payload: Mapping[str, Any]
+    ) -> DictConfig:
+        """``cfg`` with the network sizes of the checkpoint's config (a copy if changed): those
+        of ``init_from``, or of a resumed run that was started from one."""
+        saved = payload["config"]
+        if saved["task"]["name"] != cfg.task.name:
+            raise CheckpointError(
+                f"checkpoint {path} is for task {saved['task']['name']!r}, not {cfg.task.name!r}"
+            )
+        changes = architecture_changes(cfg, saved, path)
+        if changes:
+            cfg = copy.deepcopy(cfg)
+            for key, value in changes.items():
+                cfg.algo[key] = value
+        return cfg
+
+    def _init_from(
+        self, path: Path, payload: Mapping[str, Any], obs_dim: int, act_dim: int
+    ) -> dict[str, Any]:
+        """Take a checkpoint's learner state into this new run; returns the ``init_from`` event."""
+        theirs = (int(payload["task"]["obs_dim"]), int(payload["actor"]["head.mean.bias"].shape[0]))
+        if theirs != (obs_dim, act_dim):
+            raise ConfigError(
+                f"init_from={path} has observation/action sizes {theirs}, this task's env "
+                f"{(obs_dim, act_dim)} (check task.env, e.g. task.env.observation)"
+            )
+        self.actor.load_state_dict(payload["actor"])
+        self.critic.load_state_dict(payload["critic"])
+        taken = ["actor", "critic", "observation normaliser"]
+        if payload.get("reward_scaler") is not None:
+            self._load_reward_statistics(payload["reward_scaler"])
+            taken.append("reward-scaler statistics")
+        misfit = _optimizer_misfit(payload["optimizer"], self.ppo.parameters)
+        if misfit is None:
+            self.ppo.load_state_dict(payload["optimizer"])
+            taken.append("optimizer")
+        source = payload["curriculum"]
+        return {
+            "path": str(path),
+            "source_frames": int(payload["counters"]["frames"]),
+            "source_stage": source["stage_names"][int(source["index"])],
+            "taken": taken,
+            "optimizer": "loaded" if misfit is None else f"not loaded: {misfit}",
+            "architecture": {k: to_container(self.cfg.algo[k]) for k in ARCHITECTURE_KEYS},
+            "start_stage": self.curriculum.stage.name,
+        }
+
+    def _load_reward_statistics(self, state: Mapping[str, Any]) -> None:
+        """Reward-scaling statistics from ``state``; the running returns stay, they belong to
+        this run's episodes in progress (and its env count)."""
+        own = self.reward_scaler.state_dict()
+        self.reward_scaler.load_state_dict({**state, "returns": own["returns"]})
+
+    # ----------------------------------------------------------- stage hand-off
+    def _learner_state(self) -> dict[str, Any]:
+        """Deep copies of what a hand-off restores (the normaliser is in actor and critic)."""
+        return copy.deepcopy(
+            {
+                "actor": self.actor.state_dict(),
+                "critic": self.critic.state_dict(),
+                "optimizer": self.ppo.state_dict(),
+                "reward_scaler": self.reward_scaler.state_dict(),
+            }
+        )
+
+    def _track_stage_best(self, eval_metrics: Mapping[str, float]) -> None:
+        """Snapshot the learner if this evaluation is the stage's best so far by its promotion
+        metric (``eval/<primary metric>``; ties keep the earlier one, as sb3's EvalCallback)."""
+        if self.curriculum.is_last:
+            return  # nothing to hand over to
+        key = f"eval/{self.plugin.primary_metric}"
+        value = eval_metrics.get(key)
+        if value is None or not math.isfinite(float(value)):
+            return
+        best = self.stage_best
+        if best is not None and best["stage"] == self.curriculum.index:
+            sign = 1.0 if _higher_is_better(self.plugin) else -1.0
+            if sign * (float(value) - best["value"]) <= 0.0:
+                return
+        self.stage_best = {
+            "stage": self.curriculum.index,
+            "frame": self.counters.frames,
+            "metric": key,
+            "value": float(value),
+            **self._learner_state(),
+        }
+
+    def _load_learner_state(self, state: Mapping[str, Any]) -> None:
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.ppo.load_state_dict(state["optimizer"])
+        self._load_reward_statistics(state["reward_scaler"])
+        if self._collector is not None:
+            self._collector.sync_policy()
+
     # ----------------------------------------------------------- TransitionTarget
+    def hand_off(self, mode: str) -> dict[str, Any]:
+        best, self.stage_best = self.stage_best, None
+        previous = self.curriculum.index - 1
+        if mode == "best" and best is not None and best["stage"] == previous:
+            self._load_learner_state(best)
+            return {
+                "handoff": "best",
+                "handoff_frame": best["frame"],
+                "handoff_value": best["value"],
+            }
+        value = self.last_metrics.get(f"eval/{self.plugin.primary_metric}")
+        value = float(value) if value is not None and math.isfinite(value) else None
+        fields: dict[str, Any] = {
+            "handoff": "current",
+            "handoff_frame": self.counters.frames,
+            "handoff_value": value,
+        }
+        if mode == "best":
+            fields["handoff_note"] = (
+                f"no best-evaluation snapshot of stage {previous} (none evaluated, or resumed "
+                "from a checkpoint without one): continued from the current weights"
+            )
+        return fields
+
     def set_env_params(self, params: Any, version: int) -> None:
         assert self._collector is not None
         self._collector.set_params(params, version)
@@ -240,6 +433,9 @@ class Trainer:
             "optimizer": self.ppo.state_dict(),
             "reward_scaler": self.reward_scaler.state_dict(),
             "curriculum": self.curriculum.state_dict(),
+            # The stage's best evaluated learner state (plain data: ints, floats, a str and
+            # state dicts of tensors), or None.
+            "stage_best": self.stage_best,
             "counters": dict(self.counters.__dict__),
             "rng": rng_state(),
             "config": OmegaConf.to_container(self.cfg, resolve=True),
@@ -287,6 +483,8 @@ class Trainer:
             stage=self.curriculum.index,
             task=self.plugin.name,
         )
+        if self._init_event is not None:
+            self.run.event("init_from", **self._init_event)
         self.run.write_timeline(self.curriculum.timeline)
         # Bring the envs and PPO to the current stage (no checkpoint for the run's own start).
         StageTransition(checkpoint=False).apply(
@@ -295,6 +493,7 @@ class Trainer:
             self.base_algo,
             self.counters.frames,
             "resume" if resumed else "run start",
+            boundary=False,
         )
         progress = _progress(cfg, self.counters.frames)
         finished = False
@@ -449,6 +648,7 @@ class Trainer:
             eval_metrics.update(results[0].summary("eval/final/"))
         metrics.update(eval_metrics)
         self.last_metrics = eval_metrics
+        self._track_stage_best(eval_metrics)
         decision = self.curriculum.observe({**metrics, **eval_metrics}, c.frames_in_stage, c.frames)
         metrics["curriculum/promoted"] = float(decision.promoted)
         if decision.promoted:
@@ -501,6 +701,39 @@ class Trainer:
                 self._plot()
             except Exception as exc:  # a figure must never cost the run's results
                 self.run.event("plot_failed", message=str(exc))
+
+
+def _check_start_options(cfg: Any) -> str:
+    """Check ``curriculum.handoff`` and that ``init_from`` comes without ``resume``; returns the
+    hand-off mode."""
+    handoff = str(cfg.curriculum.get("handoff", "best"))
+    if handoff not in HANDOFFS:
+        raise ConfigError(f"curriculum.handoff={handoff!r}; choices: {', '.join(HANDOFFS)}")
+    if cfg.get("init_from") and cfg.get("resume") and cfg.resume != "auto":
+        raise ConfigError(
+            f"init_from={cfg.init_from} starts a new run and resume={cfg.resume} continues one: "
+            "give one of them"
+        )
+    return handoff
+
+
+def _higher_is_better(plugin: TaskPlugin) -> bool:
+    spec = next((m for m in plugin.metrics if m.name == plugin.primary_metric), None)
+    return spec is None or spec.higher_is_better
+
+
+def _optimizer_misfit(state: Mapping[str, Any], params: Sequence[torch.Tensor]) -> str | None:
+    """Why an Adam state does not fit ``params`` (``None`` when it does)."""
+    ids = [i for group in state.get("param_groups", ()) for i in group["params"]]
+    if len(ids) != len(params):
+        return f"it holds {len(ids)} parameter tensors, the networks have {len(params)}"
+    for i, param in zip(ids, params, strict=True):
+        for value in state.get("state", {}).get(i, {}).values():
+            if torch.is_tensor(value) and value.dim() and value.shape != param.shape:
+                return (
+                    f"parameter {i} has shape {tuple(value.shape)} there, {tuple(param.shape)} here"
+                )
+    return None
 
 
 class _Stopped(Exception):

@@ -14,9 +14,28 @@ says what its words mean here:
 ``sds`` with its defaults reproduces the 32 hand-run steps of the winning lineage
 (``../shared/reference/sds-reference.md`` §1b), including the late PPO setting changes, with
 automatic promotion: each stage promotes when the mean eval solved fraction of ``window``
-evaluations reaches ``threshold_scale`` × the best score the reference recorded for that step
-(rounded down to 0.05), after ``min_frames``, or when it has spent as many frames as the
-reference ran that step (``max_frames_scale`` × its frames).
+evaluations reaches its threshold, after ``min_frames`` (or half the frames the reference ran
+the step, if fewer), or when it has spent as many frames as the reference ran that step
+(``max_frames_scale`` × its frames).
+
+Thresholds: ``threshold_scale`` × the best score the reference recorded for the step
+(:data:`REFERENCE_STEPS`), rounded down to 0.05. Those scores are the best ``eval/score`` / 1000
+of the step's TensorBoard log, except step 01, whose log has no ``eval/score``: its score is the
+peak of its deterministic evaluations (``evaluations.npz``, 75 episodes every 480k frames;
+solved fraction inferred as (return - length) / 1000), 0.79 at 9.1M of its 10M frames (it passed
+0.5 first at 4.3M), so with the default scale its threshold is 0.70; with ``min_frames`` 1M
+(= min(1M, 0.5 × 10M)) the threshold, not the minimum, is what holds the stage. Step 30 has no
+recorded score (no TensorBoard events in the reference's snapshot) and reuses step 29's.
+
+Drop thresholds (F3 of the fidelity audit): 1.25 m, the custom envs' default and the official
+Phase II task's, in steps 01 and 15-32; 1.3 m only in steps 02-14, whose configs set it.
+
+Minibatches of the late steps (F6): sb3-contrib's recurrent buffer makes each minibatch of size
+B from B consecutive steps of one env, so the LSTM is unrolled through whole episodes. The
+stages that set ``minibatch_size`` 1024 or 4096 with 4096 steps per env set
+``sequence_length`` to the minibatch size (1024 in steps 24-25, 4096 in 26-29 and 31-32), and
+step 30 (128 steps per env, minibatches of 2048 = 16 envs × 128 steps) to 128; episodes
+starting inside a sequence restart the LSTM there, as in sb3-contrib.
 """
 
 from __future__ import annotations
@@ -41,8 +60,9 @@ PI = math.pi
 METRIC = "eval/solved_fraction"
 
 # The reference lineage, step by step: (frames it ran, best eval score it recorded or None).
+# Step 01: the peak of its deterministic evaluations (no eval/score in its log); step 30: none.
 REFERENCE_STEPS: tuple[tuple[float, float | None], ...] = (
-    (10.0e6, None),
+    (10.0e6, 0.79),
     (4.50e6, 0.91),
     (4.93e6, 0.92),
     (5.92e6, 0.93),
@@ -101,8 +121,15 @@ class BaodingKnobs:
         return dataclasses.replace(p, rsi_probability=self.rsi_probability if enabled else 0.0)
 
     def randomise_targets(self, p: BaodingParams, level: float | None) -> BaodingParams:
+        # Phase II's randomisation stages run the P2 task's drop threshold (1.25; F3), in the
+        # lineage and in the ablations alike.
+        drop = PHASE_2.drop_threshold if self.phase == 2 else p.drop_threshold
         return dataclasses.replace(
-            p, rsi_probability=0.0, overlap_probability=0.0, init_angle_limit=level
+            p,
+            rsi_probability=0.0,
+            overlap_probability=0.0,
+            init_angle_limit=level,
+            drop_threshold=drop,
         )
 
     def randomise_physics(self, p: BaodingParams, level: float) -> BaodingParams:
@@ -137,7 +164,16 @@ def _promotion(window: int, min_frames: int) -> PromotionDefaults:
 
 
 def _threshold(score: float, scale: float) -> float:
-    return math.floor(scale * score / 0.05 + 1e-9) * 0.05
+    return round(math.floor(scale * score / 0.05 + 1e-9) * 0.05, 2)
+
+
+def reference_scores() -> list[tuple[float, float]]:
+    """:data:`REFERENCE_STEPS` with each missing score replaced by the previous step's (step 30
+    takes step 29's)."""
+    out: list[tuple[float, float]] = []
+    for frames, score in REFERENCE_STEPS:
+        out.append((frames, score if score is not None else out[-1][1]))
+    return out
 
 
 # Steps 01-26 of the lineage in the SDS shape; steps 27-32 refine the final task.
@@ -149,22 +185,30 @@ _LINEAGE_SHAPE: dict[str, Any] = {
 }
 _LINEAGE_ADJUST: dict[int, dict[str, Any]] = {
     1: {"params": {"rsi_probability": 1.0, "drop_threshold": 1.25}},
-    2: {"params": {"rsi_probability": 0.95, "drop_threshold": 1.3}},
+    2: {"params": {"rsi_probability": 0.95, "drop_threshold": 1.3}},  # steps 02-14 only
     10: {"description": "period 7 again (the reference resumed step 09)"},
     14: {"params": NARROW_RADII},
-    15: {"params": {"overlap_probability": 0.9}, "description": "targets on the balls w.p. 0.9"},
+    15: {
+        "params": {"overlap_probability": 0.9, "drop_threshold": 1.25},  # the P2 env's default
+        "description": "targets on the balls w.p. 0.9",
+    },
     17: {"params": {"period": 25.0, **NOMINAL_RADII}},
     18: {"params": {"period": 20.0, **NARROW_RADII}},
     22: {"params": {"init_angle_limit": 0.6 * PI}, "algo": {"clip_epsilon": 0.2}},
     23: {"params": {"period": 8.0, "finger_noise": 0.2}},
     24: {
         "params": {"period": (7.0, 8.0), "finger_noise": 0.1},
-        "algo": {"steps_per_env": 4096, "minibatch_size": 1024},
+        "algo": {"steps_per_env": 4096, "minibatch_size": 1024, "sequence_length": 1024},
     },
     25: {"algo": {"entropy_coeff": 0.01}},
     26: {
-        "params": {"finger_noise": 0.1},
-        "algo": {"lr": 2.5e-4, "minibatch_size": 4096, "entropy_coeff": 2.5e-4},
+        "params": {"finger_noise": 0.1, "drop_threshold": 1.25},  # explicit, whatever PHASE_2 says
+        "algo": {
+            "lr": 2.5e-4,
+            "minibatch_size": 4096,
+            "sequence_length": 4096,
+            "entropy_coeff": 2.5e-4,
+        },
     },
 }
 _LINEAGE_AFTER_FINAL: list[dict[str, Any]] = [
@@ -181,7 +225,13 @@ _LINEAGE_AFTER_FINAL: list[dict[str, Any]] = [
     {"name": "final_pos10", "params": {"x_radius": (0.020, 0.030), "y_radius": (0.022, 0.032)}},
     {
         "name": "final_pos10_small_batch",
-        "algo": {"lr": 2e-5, "steps_per_env": 128, "minibatch_size": 2048, "entropy_coeff": 2.5e-5},
+        "algo": {
+            "lr": 2e-5,
+            "steps_per_env": 128,
+            "minibatch_size": 2048,
+            "sequence_length": 128,
+            "entropy_coeff": 2.5e-5,
+        },
     },
     {
         "name": "final_pos5",
@@ -191,6 +241,7 @@ _LINEAGE_AFTER_FINAL: list[dict[str, Any]] = [
             "clip_epsilon": 0.3,
             "steps_per_env": 4096,
             "minibatch_size": 4096,
+            "sequence_length": 4096,
             "entropy_coeff": 2.5e-4,
             "critic_coeff": 1.0,
         },
@@ -209,14 +260,18 @@ def sds(
     """Static-to-dynamic stabilisation.
 
     Args:
-        phase: 2 = the reference's 32-step lineage to the Phase II task; 1 = the 6-stage Phase I
-            curriculum (hold, periods 20/10/8 from random phases, 7 then 5 from the fixed start).
+        phase: 2 = the reference's 32-step lineage to the Phase II task; 1 = the reference's
+            7-step Phase I curriculum (hold, periods 20/10/8 s from random phases, 7 then 5 s
+            from the fixed start, then the Phase I task itself, trained to the run's budget).
         threshold_scale: promotion threshold as a fraction of the reference's best score.
         window: evaluations averaged for promotion.
         min_frames: frames every stage trains at least.
         max_frames_scale: a stage is promoted after this × the frames the reference ran it.
     """
     if phase == 1:
+        # The reference's 7 steps (sds-reference.md §1a). Steps 06 (period 5 from the fixed
+        # start) and 07 (the Phase I task) have the same params here, since PHASE_1 starts at
+        # the fixed 3π/4 too; 06 promotes on the threshold, 07 trains to the run's budget.
         knobs = BaodingKnobs(phase=1)
         promotion = PromotionDefaults(METRIC, 0.9, window, int(min_frames), int(10e6))
         stages = sds_shape(
@@ -224,7 +279,7 @@ def sds(
             PHASE_1,
             promotion,
             random_phase_speeds=[20, 10, 8],
-            fixed_start_speeds=[7],
+            fixed_start_speeds=[7, 5],
             include_final=True,
             adjust={1: {"params": {"rsi_probability": 1.0}}},
         )
@@ -241,13 +296,10 @@ def sds(
         after_final=_LINEAGE_AFTER_FINAL,
     )
     assert len(stages) == len(REFERENCE_STEPS)
-    for stage, (frames, score) in zip(stages, REFERENCE_STEPS, strict=True):
+    for stage, (frames, score) in zip(stages, reference_scores(), strict=True):
         if stage is stages[-1]:
             stage.criterion = Never()  # the final task trains to the run's frame budget
             continue
-        # Steps without a recorded score: the static hold (01) is given 0.95 (threshold 0.85)
-        # and step 30 step 29's score.
-        score = score if score is not None else (0.95 if stage is stages[0] else 0.70)
         stage.criterion = _promotion(window, min(int(min_frames), int(0.5 * frames))).build(
             threshold=_threshold(score, threshold_scale),
             max_frames=int(max_frames_scale * frames),

@@ -108,3 +108,19 @@ def test_explicit_stage_lists_replace_the_generator():
     cur = build_curriculum(load_task("pointmass"), cfg.curriculum)
     assert [s.name for s in cur.stages] == ["near", "far"]
     assert "0.3" in cur.stages[1].criterion.describe()
+
+
+def test_handoff_init_from_and_start_stage_defaults_and_keys():
+    require_pointmass()
+    cfg = compose(["task=pointmass"])
+    assert (cfg.curriculum.handoff, cfg.curriculum.start_stage, cfg.init_from) == (
+        "best",
+        None,
+        None,
+    )
+    check_override_keys(
+        ["curriculum.handoff=current", "curriculum.start_stage=2", "init_from=/some/run"]
+    )
+    assert compose(["task=pointmass", "curriculum.start_stage=2"]).curriculum.start_stage == "2"
+    with pytest.raises(ConfigError, match="did you mean init_from"):
+        check_override_keys(["init_frm=/some/run"])

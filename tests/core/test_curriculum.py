@@ -12,6 +12,7 @@ from curriculum_rl import (
     MetricThreshold,
     PromotionDefaults,
     Stage,
+    StageRecord,
     StageTransition,
     format_stage_table,
     sds_shape,
@@ -88,9 +89,44 @@ def test_bad_curricula_fail_clearly():
         Stage("a", Params(), FrameBudget(1), algo={"learning_rate": 1})
 
 
+def test_state_dicts_saved_before_handoff_fields_existed_still_load():
+    cur = Curriculum(three_stages())
+    cur.observe({M: 0.9}, 1, 1)
+    cur.observe({M: 0.9}, 2, 2)
+    old = cur.state_dict()
+    for record in old["timeline"]:
+        for key in ("handoff", "handoff_frame", "handoff_value"):
+            del record[key]
+    restored = Curriculum(three_stages())
+    restored.load_state_dict(old)
+    assert [r.start_frame for r in restored.timeline] == [0, 2]
+    assert restored.timeline[1].handoff is None and restored.timeline[1].handoff_frame is None
+
+
+def test_stage_index_by_name_or_index_and_starting_mid_curriculum():
+    cur = Curriculum(three_stages())
+    assert [cur.stage_index(r) for r in ("b", 2, "2", "0")] == [1, 2, 2, 0]
+    for bad in ("d", 3, "-1"):
+        with pytest.raises(ValueError, match="no stage .*stages: a, b, c"):
+            cur.stage_index(bad)
+    cur.start_at(1)
+    assert cur.stage.name == "b" and cur.timeline == [StageRecord(1, "b", 0)]
+    base = {"lr": 3e-5, "clip_epsilon": 0.3}
+    assert cur.algo_settings(base) == {"lr": 1e-4, "clip_epsilon": 0.3}  # earlier overrides count
+    d = cur.observe({M: 0.9}, 10, 10)
+    assert d.promoted and cur.timeline[0].end_frame == 10 and cur.timeline[1].index == 2
+
+
 class FakeTarget:
-    def __init__(self):
+    def __init__(self, best=None):
         self.calls = []
+        self.best = best  # (frame, value) of the fake stage-best snapshot
+
+    def hand_off(self, mode):
+        self.calls.append(("handoff", mode))
+        if mode == "best" and self.best:
+            return {"handoff": "best", "handoff_frame": self.best[0], "handoff_value": self.best[1]}
+        return {"handoff": "current", "handoff_frame": 1000, "handoff_value": 0.5}
 
     def set_env_params(self, params, version):
         self.calls.append(("params", params, version))
@@ -120,15 +156,45 @@ def test_transition_sends_params_applies_overrides_and_checkpoints():
     cur.index = 1
     transition.apply(cur, target, {"lr": 3e-5, "clip_epsilon": 0.3}, 1000, "promoted")
     kinds = [c[0] for c in target.calls]
-    assert kinds == ["params", "algo", "event", "checkpoint"]
-    assert target.calls[0][1:] == (Params(0.5), 1)
-    assert target.calls[1][1] == {"lr": 1e-4, "clip_epsilon": 0.3}
+    assert kinds == ["handoff", "params", "algo", "event", "checkpoint"]
+    assert target.calls[0] == ("handoff", "best")  # the default, before anything else
+    assert target.calls[1][1:] == (Params(0.5), 1)
+    assert target.calls[2][1] == {"lr": 1e-4, "clip_epsilon": 0.3}
     target.calls.clear()
     cur.index = 2
     transition.apply(cur, target, {"lr": 3e-5, "clip_epsilon": 0.3}, 2000, "promoted")
     assert ("reset_optimizer",) in target.calls and ("reset_normalizer",) not in target.calls
     event = next(c for c in target.calls if c[0] == "event")
     assert event[2]["stage"] == 2 and event[2]["reset_optimizer"] is True
+    # the hand-off comes before the reset, so the reset applies to the weights handed over
+    kinds = [c[0] for c in target.calls]
+    assert kinds.index("handoff") < kinds.index("reset_optimizer")
+
+
+def test_transition_records_the_handoff_in_the_event_and_the_timeline():
+    cur = Curriculum(three_stages())
+    cur.observe({M: 0.9}, 1, 1)
+    cur.observe({M: 0.9}, 2000, 2000)
+    target = FakeTarget(best=(1200, 0.93))
+    fields = StageTransition().apply(cur, target, {"lr": 3e-5, "clip_epsilon": 0.3}, 2000, "p")
+    assert (fields["handoff"], fields["handoff_frame"], fields["handoff_value"]) == (
+        "best",
+        1200,
+        0.93,
+    )
+    record = cur.timeline[1]
+    assert (record.handoff, record.handoff_frame, record.handoff_value) == ("best", 1200, 0.93)
+    target = FakeTarget(best=(1200, 0.93))
+    StageTransition(handoff="current").apply(cur, target, {"lr": 1, "clip_epsilon": 1}, 2000, "p")
+    assert target.calls[0] == ("handoff", "current") and cur.timeline[1].handoff == "current"
+    # a run's start or resume sets the stage up without handing anything over
+    target = FakeTarget()
+    fields = StageTransition().apply(
+        cur, target, {"lr": 1, "clip_epsilon": 1}, 0, "run start", False
+    )
+    assert "handoff" not in [c[0] for c in target.calls] and "handoff" not in fields
+    with pytest.raises(ValueError, match="handoff='last'; choices: best, current"):
+        StageTransition(handoff="last")
 
 
 def test_stages_from_entries_accumulate_params_and_take_criteria():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 import torch
@@ -10,13 +11,7 @@ import torch
 from curriculum_rl.train.checkpoint import list_checkpoints, load_checkpoint
 from curriculum_rl.train.run_dir import load_events, read_metrics, read_timeline
 from curriculum_rl.train.trainer import Trainer, train
-from tests.helpers import TINY, add_test_plugin, compose, require_pointmass
-
-
-@pytest.fixture
-def faulty(monkeypatch):
-    require_pointmass()
-    add_test_plugin(monkeypatch, "faulty", "faulty_task:PLUGIN")
+from tests.helpers import TINY, compose, require_pointmass
 
 
 def faulty_cfg(*extra):
@@ -173,3 +168,25 @@ def test_resume_auto_starts_fresh_then_continues_the_run_directory(faulty, tmp_p
     second = train(faulty_cfg("total_frames=2400", "resume=auto"), run)
     assert second.frames == 2400
     assert [e["event"] for e in load_events(run / "events.jsonl")].count("resume") == 1
+
+
+def test_a_stage_can_unroll_the_lstm_through_whole_env_runs(faulty, tmp_path):
+    # As the late SDS steps do: sequences as long as an env's part of the batch (here 200
+    # steps = four 50-step episodes, so episodes start inside each sequence).
+    cfg = faulty_cfg("total_frames=4000", "curriculum.params.frames=800")
+    trainer = Trainer(cfg, tmp_path / "run")
+    trainer.curriculum.stages[1].algo = {
+        "steps_per_env": 200,
+        "minibatch_size": 400,
+        "sequence_length": 200,
+    }
+    result = trainer.run_training()
+    assert result.stage >= 1 and trainer.ppo.settings["sequence_length"] == 200
+    metrics = read_metrics(tmp_path / "run" / "metrics.csv")
+    frames = sorted(f for f, _ in metrics["train/updates"])
+    # 400-frame batches in stage 0, then 8 envs x 200 steps: 8 sequences, 2 per minibatch
+    assert frames == [400, 800, 2400, 4000]
+    updates = dict(metrics["train/updates"])
+    assert [updates[f] for f in frames] == [2.0, 2.0, 4.0, 4.0]
+    losses = dict(metrics["train/loss_objective"])
+    assert all(math.isfinite(losses[f]) for f in frames)
