@@ -7,6 +7,7 @@
     curriculum-rl task=baoding mode=eval evaluate.checkpoint=<run dir> evaluate.on=P2
     curriculum-rl -m task=baoding curriculum=none,location_only,speed_only,sds seed=0,1,2
     curriculum-rl --list-tasks                             # installed tasks and their curricula
+    curriculum-rl import-sb3 model.zip vecnormalize.pkl --task baoding --out runs/imported
 
 Overrides are checked against the typed schema before Hydra starts, so a misspelt key fails
 at once with the valid keys; config-group choices are checked by Hydra (it lists the options);
@@ -141,9 +142,59 @@ def _run(cfg: Any) -> Any:
     raise ConfigError(f"mode={mode!r}; choices: train, show, eval")
 
 
+def import_sb3_main(argv: list[str]) -> None:
+    """``curriculum-rl import-sb3``: an sb3-contrib RecurrentPPO model as a run directory."""
+    import argparse
+
+    from curriculum_rl.interop.sb3 import Sb3ImportError, import_sb3
+
+    parser = argparse.ArgumentParser(
+        prog="curriculum-rl import-sb3",
+        description="Turn an sb3-contrib RecurrentPPO checkpoint (model.zip, its unzipped folder "
+        "or policy.pth) and its VecNormalize pickle into a curriculum-rl run directory that "
+        "mode=eval, curriculum-rl-analyze, resume= and init_from= accept.",
+    )
+    parser.add_argument("model", help="model .zip, unzipped model folder, or policy.pth")
+    parser.add_argument("vecnormalize", nargs="?", help="the run's VecNormalize pickle")
+    parser.add_argument("--task", required=True, help="the task the policy acts in")
+    parser.add_argument("--curriculum", default="default", help="curriculum of the checkpoint")
+    parser.add_argument("--stage", default="0", help="stage (name or index) it sits at")
+    parser.add_argument("--out", required=True, help="run directory to write")
+    parser.add_argument("overrides", nargs="*", default=[], help="config overrides key=value")
+    args = parser.parse_args(argv)
+    try:
+        result = import_sb3(
+            args.model,
+            args.vecnormalize,
+            args.out,
+            args.task,
+            args.curriculum,
+            args.stage,
+            tuple(args.overrides),
+        )
+    except (Sb3ImportError, *_USER_ERRORS) as exc:
+        print(f"curriculum-rl import-sb3: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    a = result.arch
+    steps = result.hyperparameters.get("num_timesteps")
+    trained = f", trained {steps:,} steps" if steps else ""
+    if not result.hyperparameters:
+        print("note: no sb3 'data' beside the weights; their MLP activation is assumed ReLU")
+    print(
+        f"imported {args.model} (LSTM {a.lstm_hidden} x{a.lstm_layers}, MLP {list(a.mlp_hidden)}, "
+        f"{a.obs_dim} -> {a.action_dim}{trained}) into {result.checkpoint}\n"
+        f"  evaluate: curriculum-rl task={args.task} mode=eval "
+        f"evaluate.checkpoint={result.run_dir}\n"
+        f"  train on: curriculum-rl task={args.task} init_from={result.run_dir}"
+    )
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["import-sb3"]:
+        import_sb3_main(argv[1:])
+        return
     if "--list-tasks" in argv:
         print_tasks()
         return
