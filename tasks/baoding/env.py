@@ -8,7 +8,8 @@ array operations. Semantics (MyoSuite's ``baoding.py`` unless stated):
   ellipse radii and period ``T`` are drawn; at control step ``c`` the target angles are
   ``t_i = s 2 pi c dt / T + t_i0`` with ``s = 0, -1, +1``. Step ``k`` (1-based) uses ``c = k - 1``
   (set before its physics), so its observation and reward use that target; the reset
-  observation shows ``c = 0`` too (MyoSuite's counter-before-increment order). The targets live
+  observation shows ``c = 0`` too (MyoSuite's counter-before-increment order). After the
+  reference RSI's zero-action step the trajectory runs one step ahead (``c = k``). The targets live
   in the ``trapezium_r`` frame and move with the hand: their world positions are computed from
   that body's post-step pose rather than written into shared site positions (see
   :meth:`BaodingEnv.sync_target_sites` for rendering).
@@ -190,7 +191,7 @@ class BaodingEnv(HandTaskEnv):
         # never depends on branches, and one generator call is far cheaper than thirty.
         u = self.rngs[i].random(_U_SIZE)
         code = min(int(3.0 * u[_U_TASK]), 2) if p.task == "random" else _TASK_CODE[p.task]
-        rsi = u[_U_RSI] < p.rsi_probability
+        relocate = u[_U_RSI] < p.rsi_probability  # RSI: balls onto the targets
         overlap = u[_U_OVERLAP] < p.overlap_probability
         plan: _DrawPlan = self._params_constants(p)
         # U(lo, hi) of ellipse radii, period, masses and radii (exactly lo where lo == hi).
@@ -207,7 +208,7 @@ class BaodingEnv(HandTaskEnv):
         reference_rsi = self.config.rsi == "reference"
         # Reference RSI: every episode of an RSI stage gets the random phase; only the ball
         # relocation is drawn with rsi_probability. "above_hand": both only when drawn.
-        phased = p.rsi_probability > 0.0 and (reference_rsi or rsi)
+        phased = p.rsi_probability > 0.0 and (reference_rsi or relocate)
 
         if phased:
             theta0 = START_ANGLE + math.pi * (2.0 * u[_U_PHASE] - 1.0)
@@ -244,9 +245,9 @@ class BaodingEnv(HandTaskEnv):
         d.qpos[:NJ] = q
         self._place_targets(np.array([i]), _ZERO_COUNTER)
         self.target_lead[i] = 0
-        if rsi and reference_rsi:
+        if relocate and reference_rsi:
             self._rsi_zero_step(i, m, d)
-        elif rsi:
+        elif relocate:
             mujoco.mj_kinematics(m, d)
             self._balls_on_targets(i, m, d)
         self._capture(i)

@@ -180,6 +180,44 @@ def test_smaller_architectures_are_read_from_the_weights():
         architecture(weights)
 
 
+def _random_sb3_weights(hidden: int, mlp: tuple[int, ...], obs: int = 86, act: int = 39):
+    g = torch.Generator().manual_seed(0)
+
+    def rand(*shape):
+        return 0.1 * torch.randn(*shape, generator=g)
+
+    weights = {"log_std": rand(act)}
+    for lstm in ("lstm_actor", "lstm_critic"):
+        weights |= {
+            f"{lstm}.weight_ih_l0": rand(4 * hidden, obs),
+            f"{lstm}.weight_hh_l0": rand(4 * hidden, hidden),
+            f"{lstm}.bias_ih_l0": rand(4 * hidden),
+            f"{lstm}.bias_hh_l0": rand(4 * hidden),
+        }
+    for net in ("policy_net", "value_net"):
+        width = hidden
+        for i, w in enumerate(mlp):
+            weights[f"mlp_extractor.{net}.{2 * i}.weight"] = rand(w, width)
+            weights[f"mlp_extractor.{net}.{2 * i}.bias"] = rand(w)
+            width = w
+    last = mlp[-1] if mlp else hidden
+    weights |= {"action_net.weight": rand(act, last), "action_net.bias": rand(act)}
+    weights |= {"value_net.weight": rand(1, last), "value_net.bias": rand(1)}
+    return weights
+
+
+def test_the_phase_1_models_shape_imports_and_acts_as_the_sb3_layout(reference, tmp_path):
+    """LSTM 128 without MLP layers (the reference's Phase-I model): config and weights follow."""
+    weights = _random_sb3_weights(128, ())
+    torch.save(weights, tmp_path / "policy.pth")
+    result = import_sb3(tmp_path / "policy.pth", reference / "env.pkl", tmp_path / "run", "baoding")
+    assert (result.arch.lstm_hidden, result.arch.mlp_hidden) == (128, ())
+    obs, actions = _one_episode(result.checkpoint)
+    stats = read_vecnormalize(reference / "env.pkl")
+    expected = sb3_layout_actions(weights, stats.obs_mean.numpy(), stats.obs_var.numpy(), obs)
+    np.testing.assert_allclose(actions, expected, atol=1e-5, rtol=0)
+
+
 def test_truncated_and_foreign_files_get_one_clear_error(reference, tmp_path):
     cut = tmp_path / "policy.pth"
     cut.write_bytes((reference / "policy.pth").read_bytes()[:50_000])
