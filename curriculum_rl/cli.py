@@ -85,14 +85,6 @@ def open_subtrees(overrides: list[str]) -> list[str]:
     return out
 
 
-def _overrides_of(argv: list[str]) -> list[str]:
-    """The overrides among Hydra's command-line arguments (flags such as ``--cfg job`` removed)."""
-    from hydra._internal.utils import get_args_parser
-
-    args, _ = get_args_parser().parse_known_args(argv)
-    return list(args.overrides)
-
-
 def print_tasks() -> None:
     """Print the installed tasks with their curricula."""
     for name in list_tasks():
@@ -112,15 +104,17 @@ def print_tasks() -> None:
             print(f"  variants: {', '.join(plugin.variants)}")
 
 
-def _run(cfg: Any) -> Any:
-    from hydra.core.hydra_config import HydraConfig
-
+def _run(cfg: Any, run_dir: Path | None = None) -> Any:
+    """Carry out ``cfg.mode``; ``run_dir`` defaults to Hydra's output directory."""
     from curriculum_rl import commands
 
     mode = cfg.mode
     if mode == "show":
         return commands.show(cfg)
-    run_dir = cfg.run_dir or HydraConfig.get().runtime.output_dir
+    if run_dir is None:
+        from hydra.core.hydra_config import HydraConfig
+
+        run_dir = Path(cfg.run_dir or HydraConfig.get().runtime.output_dir)
     if mode == "train":
         if not cfg.run_dir and cfg.resume and cfg.resume != "auto":
             # A resumed run continues in the run directory it came from.
@@ -130,6 +124,7 @@ def _run(cfg: Any) -> Any:
         if cfg.get("init_from"):
             # init_from takes the network sizes from its checkpoint; only here is it known
             # which of them the command line set (a conflict is an error, not an override).
+            from hydra.core.hydra_config import HydraConfig
             from hydra.core.override_parser.overrides_parser import OverridesParser
 
             from curriculum_rl.train.trainer import check_init_from
@@ -189,8 +184,60 @@ def import_sb3_main(argv: list[str]) -> None:
     )
 
 
+def _guarded(run: Any) -> Any:
+    """Run ``run()``, turning the user's errors into one line and an exit code."""
+    from curriculum_rl.train.checkpoint import CheckpointError
+    from curriculum_rl.train.collection import EnvWorkerError
+    from curriculum_rl.train.ppo import TrainingDivergedError
+
+    try:
+        return run()
+    except (*_USER_ERRORS, CheckpointError) as exc:
+        print(f"curriculum-rl: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except (TrainingDivergedError, EnvWorkerError) as exc:
+        print(f"curriculum-rl: training stopped: {exc}", file=sys.stderr)
+        raise SystemExit(1) from None
+    except KeyboardInterrupt:
+        print(
+            "curriculum-rl: interrupted; continue with resume=<run dir> "
+            "(the run directory's events.jsonl names the checkpoint)",
+            file=sys.stderr,
+        )
+        raise SystemExit(130) from None
+
+
+def _print_help(argv: list[str]) -> None:
+    from curriculum_rl.help import general_help, task_help
+
+    task = next((a.split("=", 1)[1] for a in argv if a.startswith("task=")), None)
+    print(task_help(task) if task else general_help())
+
+
+def _run_dir_override(cfg: Any) -> list[str]:
+    """Pin Hydra's output directory to the run's own (``run_dir=``, or the run ``resume=``
+    continues), so Hydra creates no other folder."""
+    target = cfg.run_dir
+    if not target and cfg.resume and cfg.resume != "auto":
+        from curriculum_rl.train.checkpoint import run_dir_of
+
+        target = run_dir_of(cfg.resume)
+    if not target:
+        return []
+    return [f"hydra.run.dir='{Path(str(target)).expanduser().resolve()}'"]
+
+
+# Third-party loggers that Hydra's INFO-level job logging would otherwise print at start-up
+# (PyOpenGL announces "No OpenGL_accelerate module loaded" on import).
+_QUIET_LOGGERS = ("OpenGL",)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
+    import logging
+
+    for name in _QUIET_LOGGERS:
+        logging.getLogger(name).setLevel(logging.WARNING)
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["import-sb3"]:
         import_sb3_main(argv[1:])
@@ -198,11 +245,27 @@ def main(argv: list[str] | None = None) -> None:
     if "--list-tasks" in argv:
         print_tasks()
         return
-    try:
-        check_override_keys(_overrides_of(argv))
-    except ConfigError as exc:
-        print(f"curriculum-rl: error: {exc}", file=sys.stderr)
-        raise SystemExit(2) from None
+    if "--help" in argv or "-h" in argv:
+        _guarded(lambda: _print_help(argv))
+        return
+    argv = ["--help" if a == "--hydra-help" else a for a in argv]
+    multirun = "-m" in argv or "--multirun" in argv
+    hydra_flags = any(a.startswith("-") and a not in ("-m", "--multirun") for a in argv)
+
+    from curriculum_rl.config.precheck import command_line_overrides, precheck
+
+    def compose_all() -> list[Any]:
+        overrides = command_line_overrides(argv)
+        check_override_keys(overrides)
+        return [] if hydra_flags else precheck(overrides, multirun)
+
+    configs = _guarded(compose_all)
+    if configs and not multirun:
+        cfg = configs[0]
+        if cfg.mode in ("show", "eval"):  # no run of its own: nothing for Hydra to create
+            _guarded(lambda: _run(cfg, run_dir=Path.cwd()))
+            return
+        argv = [*argv, *_guarded(lambda: _run_dir_override(cfg))]
 
     import hydra
 
@@ -210,25 +273,7 @@ def main(argv: list[str] | None = None) -> None:
 
     @hydra.main(version_base=None, config_path="pkg://curriculum_rl.conf", config_name="config")
     def _entry(cfg: Any) -> Any:
-        from curriculum_rl.train.checkpoint import CheckpointError
-        from curriculum_rl.train.collection import EnvWorkerError
-        from curriculum_rl.train.ppo import TrainingDivergedError
-
-        try:
-            return _run(cfg)
-        except (*_USER_ERRORS, CheckpointError) as exc:
-            print(f"curriculum-rl: error: {exc}", file=sys.stderr)
-            raise SystemExit(2) from None
-        except (TrainingDivergedError, EnvWorkerError) as exc:
-            print(f"curriculum-rl: training stopped: {exc}", file=sys.stderr)
-            raise SystemExit(1) from None
-        except KeyboardInterrupt:
-            print(
-                "curriculum-rl: interrupted; continue with resume=<run dir> "
-                "(the run directory's events.jsonl names the checkpoint)",
-                file=sys.stderr,
-            )
-            raise SystemExit(130) from None
+        return _guarded(lambda: _run(cfg))
 
     sys.argv = [sys.argv[0], *open_subtrees(argv)]
     _entry()

@@ -203,7 +203,16 @@ def record_video(
         run_episodes(env, actor, 1, seed, on_step=lambda _: frames.append(plugin.render(env, 0)))
     finally:
         env.close()
-    return _write_video(frames, out, fps=int(round(1.0 / getattr(env, "control_dt", 0.025))))
+    return _write_video(frames, out, fps=video_fps(env))
+
+
+def video_fps(env: Any) -> int:
+    """Frames per second of a video with one frame per control step: ``1 / dt`` of the env
+    (Baoding 40, pen and reorient 100)."""
+    dt = getattr(env, "dt", None) or getattr(env, "control_dt", None)
+    if not dt:
+        raise ConfigError(f"{type(env).__name__} has no control step dt; cannot time a video")
+    return max(1, int(round(1.0 / float(dt))))
 
 
 def _write_video(frames: list[np.ndarray], out: Path, fps: int) -> Path:

@@ -397,6 +397,7 @@ def import_sb3(
     from curriculum_rl.registry import load_task
     from curriculum_rl.train.checkpoint import (
         checkpoint_path,
+        library_versions,
         list_checkpoints,
         rng_state,
         save_checkpoint,
@@ -478,6 +479,7 @@ def import_sb3(
         "rng": rng_state(),
         "config": OmegaConf.to_container(cfg, resolve=True),
         "task": {"name": plugin.name, "obs_dim": obs_dim},
+        "versions": library_versions(),
         "origin": origin,
     }
     path = save_checkpoint(checkpoint_path(run.checkpoints, 0), payload)

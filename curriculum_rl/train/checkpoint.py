@@ -17,6 +17,7 @@ counters       global frames, frames in the current stage, iterations, last eval
 rng            torch, numpy and Python RNG states
 config         the resolved run config (plain dict)
 task           task name and observation size
+versions       Python, library and package versions and the git commit that wrote it
 origin         (imported checkpoints only) where the weights came from, architecture
 ============== =========================================================================
 
@@ -81,6 +82,53 @@ def set_rng_state(state: dict[str, Any]) -> None:
     torch.set_rng_state(state["torch"])
     np.random.set_state(state["numpy"])
     random.setstate(state["python"])
+
+
+_VERSIONED = (
+    "curriculum-rl",
+    "torch",
+    "torchrl",
+    "tensordict",
+    "mujoco",
+    "myo-sim",
+    "gymnasium",
+    "numpy",
+    "hydra-core",
+)
+
+
+def library_versions() -> dict[str, str | None]:
+    """Python's and the libraries' versions, and the git commit of this package's checkout
+    (``None`` outside one): what a resumed run is compared against."""
+    import platform
+    import subprocess
+    from importlib import metadata
+
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for name in _VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    try:
+        done = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+        out["git_commit"] = done.stdout.strip() if done.returncode == 0 else None
+    except (OSError, subprocess.TimeoutExpired):
+        out["git_commit"] = None
+    return out
+
+
+def version_changes(saved: dict[str, Any] | None, now: dict[str, Any]) -> dict[str, list[Any]]:
+    """``{name: [saved, now]}`` for every version that differs (nothing for old checkpoints)."""
+    if not saved:
+        return {}
+    return {k: [saved.get(k), v] for k, v in now.items() if saved.get(k) != v}
 
 
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> Path:
@@ -175,6 +223,20 @@ def load_checkpoint(target: str | os.PathLike[str]) -> tuple[Path, dict[str, Any
     if missing:
         raise CheckpointError(f"checkpoint {path} lacks {sorted(missing)}")
     return path, payload
+
+
+def load_newest_readable(directory: Path) -> tuple[Path, dict[str, Any], list[str]]:
+    """The newest checkpoint in ``directory`` that loads, and why each newer one did not (a
+    requeued job must continue after a crash that left a truncated file behind)."""
+    skipped: list[str] = []
+    for path in reversed(list_checkpoints(directory)):
+        try:
+            return (*load_checkpoint(path), skipped)
+        except CheckpointError as exc:
+            skipped.append(str(exc))
+    raise CheckpointError(
+        f"no readable checkpoint in {directory}: " + "; ".join(skipped or ["none written"])
+    )
 
 
 def prune_checkpoints(directory: Path, keep_last: int, keep: set[Path]) -> None:

@@ -15,6 +15,7 @@ statistics and (shapes permitting) optimizer state come from the checkpoint.
 from __future__ import annotations
 
 import copy
+import json
 import math
 import random
 import signal
@@ -47,12 +48,15 @@ from curriculum_rl.registry import TaskPlugin, load_task
 from curriculum_rl.train.checkpoint import (
     CheckpointError,
     checkpoint_path,
+    library_versions,
     list_checkpoints,
     load_checkpoint,
+    load_newest_readable,
     prune_checkpoints,
     rng_state,
     save_checkpoint,
     set_rng_state,
+    version_changes,
 )
 from curriculum_rl.train.collection import EnvWorkerError, ExperienceCollector
 from curriculum_rl.train.evaluation import evaluate
@@ -168,8 +172,21 @@ class Trainer:
         resume = resolve_resume(cfg, self.run.root)
         handoff = _check_start_options(cfg)
         self.resume_payload, init_source = None, None
-        if resume:
+        self._skipped_checkpoints: list[str] = []
+        if resume and cfg.get("resume") == "auto":  # a requeue: the newest readable one
+            path, self.resume_payload, self._skipped_checkpoints = load_newest_readable(
+                self.run.checkpoints
+            )
+        elif resume:
             path, self.resume_payload = load_checkpoint(resume)
+        self._resume_path = path if resume else None
+        if self._skipped_checkpoints:
+            print(
+                f"resume=auto: continuing from {path}, the newest readable checkpoint; skipped: "
+                + "; ".join(self._skipped_checkpoints),
+                file=sys.stderr,
+            )
+        if resume:
             if self.resume_payload["config"].get("init_from"):
                 # a run started from another run's weights keeps that checkpoint's sizes
                 cfg = self._adopt_architecture(cfg, path, self.resume_payload)
@@ -215,6 +232,7 @@ class Trainer:
             elapsed_before=self.counters.wall_time_s,
         )
         self.last_metrics: dict[str, float] = {}
+        self.versions = library_versions()
         self._collector: ExperienceCollector | None = None
         self._eval_env = None
 
@@ -264,10 +282,26 @@ class Trainer:
         self.curriculum.load_state_dict(payload["curriculum"])
         self.ppo.apply_settings(self.curriculum.algo_settings(self.base_algo))
         self.ppo.load_state_dict(payload["optimizer"])
-        self.reward_scaler.load_state_dict(payload["reward_scaler"])
+        # Episodes restart on resume, so their running returns start from zero, for whatever
+        # env count this run has (another machine, another worker layout).
+        self._load_reward_statistics(payload["reward_scaler"])
         self.counters = Counters(**payload["counters"])
         self.stage_best = payload.get("stage_best")  # absent in checkpoints before hand-offs
         set_rng_state(payload["rng"])
+
+    def _record_versions(self) -> None:
+        """Write ``versions.json``; on resume, warn (and log an event) where they changed."""
+        (self.run.root / "versions.json").write_text(json.dumps(self.versions, indent=2) + "\n")
+        if self.resume_payload is None:
+            return
+        changed = version_changes(self.resume_payload.get("versions"), self.versions)
+        if changed:
+            text = ", ".join(f"{k} {a} -> {b}" for k, (a, b) in changed.items())
+            print(
+                f"warning: resuming with other versions than the checkpoint's: {text}",
+                file=sys.stderr,
+            )
+            self.run.event("versions_changed", changes=changed)
 
     def _start_at(self, ref: str | int | None) -> None:
         """Put a new run's curriculum on ``curriculum.start_stage`` (name or index)."""
@@ -440,6 +474,7 @@ class Trainer:
             "rng": rng_state(),
             "config": OmegaConf.to_container(self.cfg, resolve=True),
             "task": {"name": self.plugin.name, "obs_dim": self.actor.trunk.lstm.input_size},
+            "versions": self.versions,
         }
         path = save_checkpoint(checkpoint_path(self.run.checkpoints, self.counters.frames), payload)
         self.counters.last_ckpt_frame = self.counters.frames
@@ -482,9 +517,16 @@ class Trainer:
             frames=self.counters.frames,
             stage=self.curriculum.index,
             task=self.plugin.name,
+            **({"checkpoint": str(self._resume_path)} if resumed else {}),
+            **(
+                {"skipped_unreadable": self._skipped_checkpoints}
+                if self._skipped_checkpoints
+                else {}
+            ),
         )
         if self._init_event is not None:
             self.run.event("init_from", **self._init_event)
+        self._record_versions()
         self.run.write_timeline(self.curriculum.timeline)
         # Bring the envs and PPO to the current stage (no checkpoint for the run's own start).
         StageTransition(checkpoint=False).apply(
@@ -736,13 +778,20 @@ def _optimizer_misfit(state: Mapping[str, Any], params: Sequence[torch.Tensor]) 
     return None
 
 
+_STOP_SIGNALS = tuple(
+    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGUSR2") if hasattr(signal, name)
+)
+
+
 class _Stopped(Exception):
     """Raised out of the loop after a requested stop has been checkpointed."""
 
 
 class _GracefulStop:
-    """SIGINT/SIGTERM (Ctrl-C, a SLURM preemption) finish the iteration, then stop with a
-    checkpoint; a second SIGINT stops at once. Only installed in the main thread."""
+    """SIGINT/SIGTERM/SIGUSR2 (Ctrl-C, a SLURM preemption, submitit's warning before the time
+    limit) finish the iteration, then stop with a checkpoint and hand the signal to the handler
+    installed before (submitit's requeue); a second SIGINT stops at once. Only installed in the
+    main thread."""
 
     def __init__(self) -> None:
         self.requested: str | None = None
@@ -768,7 +817,7 @@ class _GracefulStop:
 
     def __enter__(self) -> _GracefulStop:
         if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
+            for sig in _STOP_SIGNALS:
                 self._previous[sig] = signal.signal(sig, self._handle)
         return self
 

@@ -45,8 +45,8 @@ def test_show_prints_the_stage_table():
     ("args", "code", "message"),
     [
         (["task=pointmass", "algo.lrr=1"], 2, "unknown config key 'algo.lrr' (did you mean lr?)"),
-        (["task=nosuchtask"], 1, "Available options in 'task'"),
-        (["task=pointmass", "curriculum=nosuch"], 1, "Available options in 'curriculum'"),
+        (["task=nosuchtask"], 2, "choices for task: baoding, hand_pose"),
+        (["task=pointmass", "curriculum=nosuch"], 2, "curriculum choices: default, budget"),
         (["task=pointmass", "task.env.episode_step=3", "mode=show"], 2, "task.env keys"),
         (["task=pointmass", "resume=/no/such/run"], 2, "checkpoint /no/such/run does not exist"),
     ],
@@ -238,3 +238,44 @@ def test_an_interrupted_run_keeps_a_consistent_checkpoint_and_resumes(tmp_path):
     before = max(w for frames, w in rows if frames <= event["frames"])
     after = min(w for frames, w in rows if frames > event["frames"])
     assert after >= before  # wall time continues across the resume
+
+
+_REQUEUE_SCRIPT = """
+import pathlib, signal, sys
+from curriculum_rl.train.trainer import train
+from tests.helpers import TINY, compose
+
+def requeue(signum, frame):  # stands in for submitit's SIGUSR2 handler (requeue, then exit)
+    pathlib.Path(sys.argv[2]).write_text("requeued")
+    sys.exit(3)
+
+signal.signal(signal.SIGUSR2, requeue)
+big = ["total_frames=10000000", "checkpoint.every_frames=10000000"]
+cfg = compose(["task=pointmass", *TINY, *big])
+train(cfg, sys.argv[1])
+"""
+
+
+def test_sigusr2_checkpoints_then_hands_over_to_the_requeue_handler(tmp_path):
+    """submitit signals SIGUSR2 before the time limit: the run checkpoints at the end of the
+    iteration, then calls the handler installed before ours, which requeues the job."""
+    require_pointmass()
+    run, marker = tmp_path / "run", tmp_path / "requeued"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _REQUEUE_SCRIPT, str(run), str(marker)],
+        cwd=REPO,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.time() + 300
+    while time.time() < deadline and not (run / "metrics.csv").exists():
+        time.sleep(0.1)
+    time.sleep(2)
+    proc.send_signal(signal.SIGUSR2)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 3 and marker.read_text() == "requeued", err
+    from curriculum_rl.train.run_dir import load_events
+
+    (event,) = [e for e in load_events(run / "events.jsonl") if e["event"] == "interrupted"]
+    assert event["signal"] == "SIGUSR2" and Path(event["checkpoint"]).is_file()
