@@ -127,7 +127,7 @@ def _run(cfg: Any, run_dir: Path | None = None) -> Any:
             from hydra.core.hydra_config import HydraConfig
             from hydra.core.override_parser.overrides_parser import OverridesParser
 
-            from curriculum_rl.train.trainer import check_init_from
+            from curriculum_rl.train.learner import check_init_from
 
             given = OverridesParser.create().parse_overrides(list(HydraConfig.get().overrides.task))
             check_init_from(cfg, Path(run_dir), {o.key_or_group for o in given})

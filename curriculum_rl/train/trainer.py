@@ -14,7 +14,6 @@ statistics and (shapes permitting) optimizer state come from the checkpoint.
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import random
@@ -22,7 +21,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,7 +38,7 @@ from curriculum_rl.build import (
     to_container,
 )
 from curriculum_rl.curriculum.curriculum import Curriculum
-from curriculum_rl.curriculum.transition import HANDOFFS, StageTransition
+from curriculum_rl.curriculum.transition import StageTransition
 from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE
 from curriculum_rl.models.normalization import RewardScaler, RunningMeanStd
 from curriculum_rl.models.policy import CollectorPolicy
@@ -60,6 +59,14 @@ from curriculum_rl.train.checkpoint import (
 )
 from curriculum_rl.train.collection import EnvWorkerError, ExperienceCollector
 from curriculum_rl.train.evaluation import evaluate
+from curriculum_rl.train.learner import (
+    ARCHITECTURE_KEYS,
+    Learner,
+    StageBest,
+    adopt_architecture,
+    check_start_options,
+    resolve_resume,
+)
 from curriculum_rl.train.plots import plot_learning_curve
 from curriculum_rl.train.ppo import PPO, TrainingDivergedError
 from curriculum_rl.train.run_dir import MetricsLogger, RunDir
@@ -111,49 +118,6 @@ def build_networks(cfg: Any, obs_dim: int, act_dim: int) -> tuple[RecurrentActor
     return actor, critic
 
 
-# Network sizes a checkpoint's weights fix: init_from takes them from the checkpoint's config.
-ARCHITECTURE_KEYS = ("lstm_hidden", "lstm_layers", "mlp_hidden", "log_std_init")
-
-
-def resolve_resume(cfg: Any, run_dir: str | Path) -> str | None:
-    """What a run resumes from: ``cfg.resume``; ``auto`` = ``run_dir`` if it holds a checkpoint."""
-    resume = cfg.get("resume")
-    if resume == "auto":  # continue this run directory if it has a checkpoint (requeues)
-        found = list_checkpoints(Path(run_dir).expanduser() / "checkpoints")
-        return str(run_dir) if found else None
-    return str(resume) if resume else None
-
-
-def architecture_changes(
-    cfg: Any, saved: Mapping[str, Any], source: Path, explicit: Collection[str] = ()
-) -> dict[str, Any]:
-    """The network sizes of a checkpoint's config (``saved``) that differ from ``cfg.algo``.
-
-    A differing key set on the command line (``explicit``, e.g. ``{"algo.lstm_hidden"}``) is a
-    :class:`ConfigError`: the checkpoint's weights fix it.
-    """
-    changes = {}
-    for key in ARCHITECTURE_KEYS:
-        theirs, ours = saved["algo"].get(key), to_container(cfg.algo[key])
-        if theirs is None or theirs == ours:
-            continue
-        if f"algo.{key}" in explicit:
-            raise ConfigError(
-                f"algo.{key}={ours} conflicts with init_from={source}, whose networks have "
-                f"algo.{key}={theirs}; leave algo.{key} unset (it is taken from the checkpoint)"
-            )
-        changes[key] = theirs
-    return changes
-
-
-def check_init_from(cfg: Any, run_dir: str | Path, explicit: Collection[str]) -> None:
-    """Fail before any work if the command line sets network sizes ``init_from`` conflicts with
-    (the trainer itself takes the checkpoint's sizes; only the command line knows what was set)."""
-    if cfg.get("init_from") and not resolve_resume(cfg, run_dir):
-        path, payload = load_checkpoint(cfg.init_from)
-        architecture_changes(cfg, payload["config"], path, explicit)
-
-
 def recurrent_state_spec(actor: RecurrentActor, critic: RecurrentCritic) -> dict[str, tuple]:
     """The recurrent-state entries the envs must zero at episode starts."""
     a, c = actor.trunk.state_shape, critic.trunk.state_shape
@@ -169,34 +133,8 @@ class Trainer:
         self.plugin: TaskPlugin = load_task(cfg.task.name)
         self.env_config = resolve_env_config(self.plugin, cfg.task.get("env"))
         self.curriculum: Curriculum = build_curriculum(self.plugin, cfg.curriculum)
-        resume = resolve_resume(cfg, self.run.root)
-        handoff = _check_start_options(cfg)
-        self.resume_payload, init_source = None, None
-        self._skipped_checkpoints: list[str] = []
-        if resume and cfg.get("resume") == "auto":  # a requeue: the newest readable one
-            path, self.resume_payload, self._skipped_checkpoints = load_newest_readable(
-                self.run.checkpoints
-            )
-        elif resume:
-            path, self.resume_payload = load_checkpoint(resume)
-        self._resume_path = path if resume else None
-        if self._skipped_checkpoints:
-            print(
-                f"resume=auto: continuing from {path}, the newest readable checkpoint; skipped: "
-                + "; ".join(self._skipped_checkpoints),
-                file=sys.stderr,
-            )
-        if resume:
-            if self.resume_payload["config"].get("init_from"):
-                # a run started from another run's weights keeps that checkpoint's sizes
-                cfg = self._adopt_architecture(cfg, path, self.resume_payload)
-            self.cfg = cfg
-            self._check_resume_compatible(path, self.resume_payload)
-        else:
-            self._start_at(cfg.curriculum.get("start_stage"))
-            if cfg.get("init_from"):
-                init_source = load_checkpoint(cfg.init_from)
-                cfg = self._adopt_architecture(cfg, *init_source)
+        handoff = check_start_options(cfg)
+        cfg, init_source = self._starting_point(cfg)
         self.cfg = cfg
         self.base_algo = to_container(cfg.algo)
         self._check_batch_shapes(self.curriculum.algo_settings(self.base_algo))
@@ -212,13 +150,18 @@ class Trainer:
         self.reward_scaler = RewardScaler(
             num_envs, float(cfg.algo.gamma), clip=float(cfg.algo.reward_clip)
         )
-        # The current stage's best evaluated learner state (see _track_stage_best).
-        self.stage_best: dict[str, Any] | None = None
+        self.learner = Learner(self.actor, self.critic, self.ppo, self.reward_scaler)
+        # The current stage's best evaluated learner state, for the next stage's hand-off.
+        self.stage_best = StageBest(_higher_is_better(self.plugin))
         self._init_event: dict[str, Any] | None = None
         if self.resume_payload is not None:
             self._restore(self.resume_payload)
         elif init_source is not None:  # a new run from another run's learner state
-            self._init_event = self._init_from(*init_source, obs_dim, act_dim)
+            self._init_event = {
+                **self.learner.take_from(*init_source),
+                "architecture": {k: to_container(cfg.algo[k]) for k in ARCHITECTURE_KEYS},
+                "start_stage": self.curriculum.stage.name,
+            }
         self.transition = StageTransition(
             reset_optimizer=bool(cfg.curriculum.reset_optimizer),
             reset_normalizer=bool(cfg.curriculum.reset_normalizer),
@@ -237,6 +180,37 @@ class Trainer:
         self._eval_env = None
 
     # ----------------------------------------------------------------- setup helpers
+    def _starting_point(self, cfg: DictConfig) -> tuple[DictConfig, Any]:
+        """Where the run starts: a checkpoint to resume (``resume``; ``auto`` takes the newest
+        readable one, as a requeued job must) into :attr:`resume_payload`, or a new run at
+        ``curriculum.start_stage``, from ``init_from``'s checkpoint if given (returned). The
+        config comes back with the network sizes such a checkpoint fixes."""
+        resume = resolve_resume(cfg, self.run.root)
+        self.resume_payload, self._resume_path = None, None
+        self._skipped_checkpoints: list[str] = []
+        if not resume:
+            self._start_at(cfg.curriculum.get("start_stage"))
+            if not cfg.get("init_from"):
+                return cfg, None
+            source = load_checkpoint(cfg.init_from)
+            return adopt_architecture(cfg, *source), source
+        if cfg.get("resume") == "auto":
+            path, payload, self._skipped_checkpoints = load_newest_readable(self.run.checkpoints)
+            if self._skipped_checkpoints:
+                print(
+                    f"resume=auto: continuing from {path}, the newest readable checkpoint; "
+                    "skipped: " + "; ".join(self._skipped_checkpoints),
+                    file=sys.stderr,
+                )
+        else:
+            path, payload = load_checkpoint(resume)
+        self.resume_payload, self._resume_path = payload, path
+        if payload["config"].get("init_from"):
+            # a run started from another run's weights keeps that checkpoint's sizes
+            cfg = adopt_architecture(cfg, path, payload)
+        self._check_resume_compatible(cfg, path, payload)
+        return cfg, None
+
     def _seed(self, seed: int) -> None:
         torch.manual_seed(seed)
         np.random.seed(seed % 2**32)
@@ -262,18 +236,18 @@ class Trainer:
                 f"{steps} x {c.num_envs} = {steps * int(c.num_envs)} frames"
             )
 
-    def _check_resume_compatible(self, path: Path, payload: Mapping[str, Any]) -> None:
+    @staticmethod
+    def _check_resume_compatible(cfg: Any, path: Path, payload: Mapping[str, Any]) -> None:
         saved = payload["config"]
-        if saved["task"]["name"] != self.cfg.task.name:
+        if saved["task"]["name"] != cfg.task.name:
             raise CheckpointError(
-                f"checkpoint {path} is for task {saved['task']['name']!r}, "
-                f"not {self.cfg.task.name!r}"
+                f"checkpoint {path} is for task {saved['task']['name']!r}, not {cfg.task.name!r}"
             )
         for key in ("lstm_hidden", "lstm_layers", "mlp_hidden"):
-            if saved["algo"][key] != to_container(self.cfg.algo[key]):
+            if saved["algo"][key] != to_container(cfg.algo[key]):
                 raise CheckpointError(
                     f"checkpoint {path} has algo.{key}={saved['algo'][key]}, "
-                    f"the config says {self.cfg.algo[key]}"
+                    f"the config says {cfg.algo[key]}"
                 )
 
     def _restore(self, payload: Mapping[str, Any]) -> None:
@@ -284,9 +258,9 @@ class Trainer:
         self.ppo.load_state_dict(payload["optimizer"])
         # Episodes restart on resume, so their running returns start from zero, for whatever
         # env count this run has (another machine, another worker layout).
-        self._load_reward_statistics(payload["reward_scaler"])
+        self.learner.load_reward_statistics(payload["reward_scaler"])
         self.counters = Counters(**payload["counters"])
-        self.stage_best = payload.get("stage_best")  # absent in checkpoints before hand-offs
+        self.stage_best.state = payload.get("stage_best")  # absent before hand-offs existed
         set_rng_state(payload["rng"])
 
     def _record_versions(self) -> None:
@@ -312,108 +286,24 @@ class Trainer:
         except ValueError as exc:
             raise ConfigError(f"curriculum.start_stage={ref!r}: {exc}") from exc
 
-    def _adopt_architecture(
-        self, cfg: DictConfig, path: Path, payload: Mapping[str, Any]
-    ) -> DictConfig:
-        """``cfg`` with the network sizes of the checkpoint's config (a copy if changed): those
-        of ``init_from``, or of a resumed run that was started from one."""
-        saved = payload["config"]
-        if saved["task"]["name"] != cfg.task.name:
-            raise CheckpointError(
-                f"checkpoint {path} is for task {saved['task']['name']!r}, not {cfg.task.name!r}"
-            )
-        changes = architecture_changes(cfg, saved, path)
-        if changes:
-            cfg = copy.deepcopy(cfg)
-            for key, value in changes.items():
-                cfg.algo[key] = value
-        return cfg
-
-    def _init_from(
-        self, path: Path, payload: Mapping[str, Any], obs_dim: int, act_dim: int
-    ) -> dict[str, Any]:
-        """Take a checkpoint's learner state into this new run; returns the ``init_from`` event."""
-        theirs = (int(payload["task"]["obs_dim"]), int(payload["actor"]["head.mean.bias"].shape[0]))
-        if theirs != (obs_dim, act_dim):
-            raise ConfigError(
-                f"init_from={path} has observation/action sizes {theirs}, this task's env "
-                f"{(obs_dim, act_dim)} (check task.env, e.g. task.env.observation)"
-            )
-        self.actor.load_state_dict(payload["actor"])
-        self.critic.load_state_dict(payload["critic"])
-        taken = ["actor", "critic", "observation normaliser"]
-        if payload.get("reward_scaler") is not None:
-            self._load_reward_statistics(payload["reward_scaler"])
-            taken.append("reward-scaler statistics")
-        misfit = _optimizer_misfit(payload["optimizer"], self.ppo.parameters)
-        if misfit is None:
-            self.ppo.load_state_dict(payload["optimizer"])
-            taken.append("optimizer")
-        source = payload["curriculum"]
-        return {
-            "path": str(path),
-            "source_frames": int(payload["counters"]["frames"]),
-            "source_stage": source["stage_names"][int(source["index"])],
-            "taken": taken,
-            "optimizer": "loaded" if misfit is None else f"not loaded: {misfit}",
-            "architecture": {k: to_container(self.cfg.algo[k]) for k in ARCHITECTURE_KEYS},
-            "start_stage": self.curriculum.stage.name,
-        }
-
-    def _load_reward_statistics(self, state: Mapping[str, Any]) -> None:
-        """Reward-scaling statistics from ``state``; the running returns stay, they belong to
-        this run's episodes in progress (and its env count)."""
-        own = self.reward_scaler.state_dict()
-        self.reward_scaler.load_state_dict({**state, "returns": own["returns"]})
-
     # ----------------------------------------------------------- stage hand-off
-    def _learner_state(self) -> dict[str, Any]:
-        """Deep copies of what a hand-off restores (the normaliser is in actor and critic)."""
-        return copy.deepcopy(
-            {
-                "actor": self.actor.state_dict(),
-                "critic": self.critic.state_dict(),
-                "optimizer": self.ppo.state_dict(),
-                "reward_scaler": self.reward_scaler.state_dict(),
-            }
-        )
-
     def _track_stage_best(self, eval_metrics: Mapping[str, float]) -> None:
         """Snapshot the learner if this evaluation is the stage's best so far by its promotion
-        metric (``eval/<primary metric>``; ties keep the earlier one, as sb3's EvalCallback)."""
-        if self.curriculum.is_last:
-            return  # nothing to hand over to
-        key = f"eval/{self.plugin.primary_metric}"
-        value = eval_metrics.get(key)
-        if value is None or not math.isfinite(float(value)):
-            return
-        best = self.stage_best
-        if best is not None and best["stage"] == self.curriculum.index:
-            sign = 1.0 if _higher_is_better(self.plugin) else -1.0
-            if sign * (float(value) - best["value"]) <= 0.0:
-                return
-        self.stage_best = {
-            "stage": self.curriculum.index,
-            "frame": self.counters.frames,
-            "metric": key,
-            "value": float(value),
-            **self._learner_state(),
-        }
-
-    def _load_learner_state(self, state: Mapping[str, Any]) -> None:
-        self.actor.load_state_dict(state["actor"])
-        self.critic.load_state_dict(state["critic"])
-        self.ppo.load_state_dict(state["optimizer"])
-        self._load_reward_statistics(state["reward_scaler"])
-        if self._collector is not None:
-            self._collector.sync_policy()
+        metric (``eval/<primary metric>``); the last stage hands over to nothing."""
+        if not self.curriculum.is_last:
+            key = f"eval/{self.plugin.primary_metric}"
+            frames = self.counters.frames
+            index = self.curriculum.index
+            self.stage_best.observe(self.learner, index, frames, key, eval_metrics.get(key))
 
     # ----------------------------------------------------------- TransitionTarget
     def hand_off(self, mode: str) -> dict[str, Any]:
-        best, self.stage_best = self.stage_best, None
         previous = self.curriculum.index - 1
-        if mode == "best" and best is not None and best["stage"] == previous:
-            self._load_learner_state(best)
+        best = self.stage_best.take(previous)
+        if mode == "best" and best is not None:
+            self.learner.load(best)
+            if self._collector is not None:
+                self._collector.sync_policy()
             return {
                 "handoff": "best",
                 "handoff_frame": best["frame"],
@@ -469,7 +359,7 @@ class Trainer:
             "curriculum": self.curriculum.state_dict(),
             # The stage's best evaluated learner state (plain data: ints, floats, a str and
             # state dicts of tensors), or None.
-            "stage_best": self.stage_best,
+            "stage_best": self.stage_best.state,
             "counters": dict(self.counters.__dict__),
             "rng": rng_state(),
             "config": OmegaConf.to_container(self.cfg, resolve=True),
@@ -745,37 +635,9 @@ class Trainer:
                 self.run.event("plot_failed", message=str(exc))
 
 
-def _check_start_options(cfg: Any) -> str:
-    """Check ``curriculum.handoff`` and that ``init_from`` comes without ``resume``; returns the
-    hand-off mode."""
-    handoff = str(cfg.curriculum.get("handoff", "best"))
-    if handoff not in HANDOFFS:
-        raise ConfigError(f"curriculum.handoff={handoff!r}; choices: {', '.join(HANDOFFS)}")
-    if cfg.get("init_from") and cfg.get("resume") and cfg.resume != "auto":
-        raise ConfigError(
-            f"init_from={cfg.init_from} starts a new run and resume={cfg.resume} continues one: "
-            "give one of them"
-        )
-    return handoff
-
-
 def _higher_is_better(plugin: TaskPlugin) -> bool:
     spec = next((m for m in plugin.metrics if m.name == plugin.primary_metric), None)
     return spec is None or spec.higher_is_better
-
-
-def _optimizer_misfit(state: Mapping[str, Any], params: Sequence[torch.Tensor]) -> str | None:
-    """Why an Adam state does not fit ``params`` (``None`` when it does)."""
-    ids = [i for group in state.get("param_groups", ()) for i in group["params"]]
-    if len(ids) != len(params):
-        return f"it holds {len(ids)} parameter tensors, the networks have {len(params)}"
-    for i, param in zip(ids, params, strict=True):
-        for value in state.get("state", {}).get(i, {}).values():
-            if torch.is_tensor(value) and value.dim() and value.shape != param.shape:
-                return (
-                    f"parameter {i} has shape {tuple(value.shape)} there, {tuple(param.shape)} here"
-                )
-    return None
 
 
 _STOP_SIGNALS = tuple(
@@ -866,5 +728,9 @@ def _discard_metrics_after(path: Path, frames: int) -> None:
 
 
 def train(cfg: DictConfig, run_dir: str | Path) -> TrainResult:
-    """Train ``cfg`` in ``run_dir`` (resuming from ``cfg.resume`` if set)."""
+    """Train ``cfg`` in ``run_dir`` (resuming from ``cfg.resume`` if set); the config is
+    checked first (:func:`~curriculum_rl.config.validate.validate_config`)."""
+    from curriculum_rl.config.validate import validate_config
+
+    validate_config(cfg)
     return Trainer(cfg, run_dir).run_training()

@@ -172,7 +172,7 @@ def test_the_snapshot_survives_resume(faulty, monkeypatch, tmp_path):
     second, script2 = scripted_trainer(
         monkeypatch, cfg_of("total_frames=3200", f"resume={run}"), run, [0.05, 0.3]
     )
-    assert second.stage_best["frame"] == 1600
+    assert second.stage_best.state["frame"] == 1600
     second.run_training()
     assert [s["frames"] for s in script2.seen] == [2800, 3200]
     _, start = load_checkpoint(checkpoint_path(run / "checkpoints", 2800))

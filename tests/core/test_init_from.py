@@ -9,8 +9,9 @@ from curriculum_rl import StageRecord
 from curriculum_rl.build import ConfigError
 from curriculum_rl.commands import show
 from curriculum_rl.train.checkpoint import load_checkpoint, save_checkpoint
+from curriculum_rl.train.learner import check_init_from
 from curriculum_rl.train.run_dir import load_events, read_timeline
-from curriculum_rl.train.trainer import Trainer, check_init_from, train
+from curriculum_rl.train.trainer import Trainer, train
 from tests.core.test_cli import run_cli
 from tests.helpers import TINY, compose, require_pointmass
 
@@ -59,7 +60,7 @@ def test_init_from_copies_the_learner_and_starts_a_new_run_at_the_chosen_stage(s
         for i in moments
     )
     # a new run: frames 0, the curriculum at the chosen stage, nothing resumed
-    assert trainer.counters.frames == 0 and trainer.stage_best is None
+    assert trainer.counters.frames == 0 and trainer.stage_best.state is None
     assert trainer.curriculum.index == 2
     assert trainer.curriculum.timeline == [StageRecord(2, "distance_1", 0)]
     result = trainer.run_training()
