@@ -8,6 +8,7 @@
     curriculum-rl -m task=baoding curriculum=none,location_only,speed_only,sds seed=0,1,2
     curriculum-rl --list-tasks                             # installed tasks and their curricula
     curriculum-rl import-sb3 model.zip vecnormalize.pkl --task baoding --out runs/imported
+    curriculum-rl status runs/<run dir>                    # stage, promotion progress, timeline
 
 Overrides are checked against the typed schema before Hydra starts, so a misspelt key fails
 at once with the valid keys; config-group choices are checked by Hydra (it lists the options);
@@ -214,6 +215,14 @@ def _print_help(argv: list[str]) -> None:
     print(task_help(task) if task else general_help())
 
 
+def _print_status(args: list[str]) -> None:
+    from curriculum_rl.status import run_status
+
+    if len(args) != 1 or args[0].startswith("-"):
+        raise ConfigError("usage: curriculum-rl status <run dir>")
+    print(run_status(args[0]))
+
+
 def _run_dir_override(cfg: Any) -> list[str]:
     """Pin Hydra's output directory to the run's own (``run_dir=``, or the run ``resume=``
     continues), so Hydra creates no other folder."""
@@ -241,6 +250,9 @@ def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["import-sb3"]:
         import_sb3_main(argv[1:])
+        return
+    if argv[:1] == ["status"]:
+        _guarded(lambda: _print_status(argv[1:]))
         return
     if "--list-tasks" in argv:
         print_tasks()

@@ -48,6 +48,7 @@ def general_help() -> str:
         "usage: curriculum-rl task=<task> [curriculum=<name>] [group=<choice>] [key=value ...]",
         "       curriculum-rl -m task=<task> curriculum=<a>,<b> seed=0,1    (Hydra multirun)",
         "       curriculum-rl import-sb3 MODEL [VECNORMALIZE] --task <task> --out <run dir>",
+        "       curriculum-rl status <run dir>    (stage, promotion progress, timeline)",
         "       curriculum-rl --list-tasks | --help | task=<task> --help | --hydra-help",
         "",
         "modes (mode=...): train (default) | show (print the resolved stage table) | "

@@ -56,6 +56,9 @@ class PromotionCriterion(Protocol):
     def describe(self) -> str:
         """One line for the stage table."""
 
+    # Optional: ``progress(frames_in_stage) -> str``, how far the stage is from promotion (the
+    # progress bar and ``curriculum-rl status`` show it; see :func:`criterion_progress`).
+
 
 def _finite(metrics: Mapping[str, float], key: str) -> float | None:
     value = metrics.get(key)
@@ -120,6 +123,16 @@ class MetricThreshold:
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         self._values = deque((float(v) for v in state["values"]), maxlen=self.window)
 
+    def progress(self, frames_in_stage: int) -> str:
+        name = self.metric.rsplit("/", 1)[-1]
+        mean = f"{sum(self._values) / len(self._values):.3g}" if self._values else "-"
+        text = f"{name} {mean}/{self.threshold:g}"
+        if self.window > 1:
+            text += f", window {len(self._values)}/{self.window}"
+        if self.min_frames:
+            text += f", min frames {_fmt_frames(frames_in_stage)}/{_fmt_frames(self.min_frames)}"
+        return text
+
     def describe(self) -> str:
         op = ">=" if self.mode == "max" else "<="
         extra = f", window {self.window}" if self.window > 1 else ""
@@ -182,6 +195,11 @@ class Plateau:
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         self.best, self.stale = state["best"], int(state["stale"])
 
+    def progress(self, frames_in_stage: int) -> str:
+        best = "-" if self.best is None else f"{self.best:.3g}"
+        name = self.metric.rsplit("/", 1)[-1]
+        return f"{name} best {best}, {self.stale}/{self.patience} evals without improvement"
+
     def describe(self) -> str:
         return f"{self.metric} plateau ({self.patience} evals, delta {self.min_delta:g})"
 
@@ -207,6 +225,9 @@ class FrameBudget:
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         pass
+
+    def progress(self, frames_in_stage: int) -> str:
+        return f"budget {_fmt_frames(frames_in_stage)}/{_fmt_frames(self.frames)}"
 
     def describe(self) -> str:
         return f"{_fmt_frames(self.frames)} frames"
@@ -237,6 +258,10 @@ class _Composite:
 
     def describe(self) -> str:
         return f" {self._joiner} ".join(f"({c.describe()})" for c in self.criteria)
+
+    def progress(self, frames_in_stage: int) -> str:
+        sep = " | " if self._joiner == "or" else " & "
+        return sep.join(criterion_progress(c, frames_in_stage) for c in self.criteria)
 
 
 class AnyOf(_Composite):
@@ -277,14 +302,24 @@ class Never:
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         pass
 
+    def progress(self, frames_in_stage: int) -> str:
+        return f"last stage, {_fmt_frames(frames_in_stage)} frames (trains to the run's budget)"
+
     def describe(self) -> str:
         return "never (train to the run's budget)"
+
+
+def criterion_progress(criterion: PromotionCriterion, frames_in_stage: int) -> str:
+    """How far a stage is from promotion, e.g. ``solved_fraction 0.62/0.85, window 2/3, min
+    frames 400k/1M | budget 3.1M/10M`` (a criterion without ``progress``: its description)."""
+    progress = getattr(criterion, "progress", None)
+    return progress(frames_in_stage) if callable(progress) else criterion.describe()
 
 
 def _fmt_frames(frames: int) -> str:
     for unit, scale in (("G", 1e9), ("M", 1e6), ("k", 1e3)):
         if frames >= scale:
-            return f"{frames / scale:g}{unit}"
+            return f"{frames / scale:.3g}{unit}"
     return str(frames)
 
 

@@ -37,6 +37,7 @@ from curriculum_rl.build import (
     resolve_env_config,
     to_container,
 )
+from curriculum_rl.curriculum.criteria import criterion_progress
 from curriculum_rl.curriculum.curriculum import Curriculum
 from curriculum_rl.curriculum.transition import StageTransition
 from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE
@@ -601,6 +602,13 @@ class Trainer:
         elif decision.decision.promote:  # the last stage was mastered
             self.run.event("curriculum_mastered", frames=c.frames, reason=decision.decision.reason)
         self.run.write_timeline(self.curriculum.timeline)
+        stage = self.curriculum.stage
+        self.run.event(
+            "evaluation",
+            frames=c.frames,
+            stage=self.curriculum.index,
+            progress=criterion_progress(stage.criterion, c.frames_in_stage),
+        )
         self._plot()
         return decision.finished
 
@@ -618,9 +626,10 @@ class Trainer:
             plot_learning_curve(self.run.root, self.plugin.primary_metric, self.run.figure)
 
     def _postfix(self) -> str:
-        key = f"eval/{self.plugin.primary_metric}"
-        value = self.last_metrics.get(key, math.nan)
-        return f"stage {self.curriculum.index} {self.curriculum.stage.name} | {key} {value:.3f}"
+        """The progress bar's text: the stage and how far it is from promotion."""
+        stage = self.curriculum.stage
+        progress = criterion_progress(stage.criterion, self.counters.frames_in_stage)
+        return f"stage {self.curriculum.index} {stage.name} | {progress}"
 
     def _shutdown(self) -> None:
         if self._collector is not None:
