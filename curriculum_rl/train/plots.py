@@ -5,20 +5,34 @@ In the spirit of the paper's Figure 1I (the 32 curriculum steps on one axis).
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from curriculum_rl.train.run_dir import read_metrics, read_timeline
 
 
-def plot_learning_curve(run_dir: str | Path, primary_metric: str, out: str | Path) -> Path:
-    """Draw ``learning_curve.png`` from a run directory's ``metrics.csv`` and ``timeline.csv``."""
+def curve_metrics(primary_metric: str) -> tuple[str, ...]:
+    """The metrics the learning curve draws."""
+    return (f"eval/{primary_metric}", f"eval/final/{primary_metric}", "train/episode_return")
+
+
+def plot_learning_curve(
+    run_dir: str | Path,
+    primary_metric: str,
+    out: str | Path,
+    series: Mapping[str, Sequence[tuple[int, float]]] | None = None,
+) -> Path:
+    """Draw ``learning_curve.png`` from ``series`` (metric -> [(frames, value)], e.g. the
+    logger's in-memory :data:`curve_metrics`, so a long run's redraws do not re-read its whole
+    ``metrics.csv``; read from that file when not given) and ``timeline.csv``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     run_dir = Path(run_dir)
-    series = read_metrics(run_dir / "metrics.csv")
+    if series is None:
+        series = read_metrics(run_dir / "metrics.csv")
     timeline = (
         read_timeline(run_dir / "timeline.csv") if (run_dir / "timeline.csv").exists() else []
     )

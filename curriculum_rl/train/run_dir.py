@@ -67,14 +67,25 @@ class MetricsLogger:
         tensorboard: also write TensorBoard event files under ``tb/``.
         elapsed_before: seconds of training before this process (a resumed run's checkpoint),
             so ``wall_time_s`` continues across resumes.
+        keep: metrics also kept in memory (:attr:`kept`, e.g. for the learning curve), read
+            once from an existing ``metrics.csv`` and then appended to.
     """
 
     def __init__(
-        self, run_dir: RunDir, tensorboard: bool = False, elapsed_before: float = 0.0
+        self,
+        run_dir: RunDir,
+        tensorboard: bool = False,
+        elapsed_before: float = 0.0,
+        keep: Iterable[str] = (),
     ) -> None:
         self.run_dir = run_dir
         self._start = time.time() - float(elapsed_before)
         new = not run_dir.metrics.exists()
+        self.kept: dict[str, list[tuple[int, float]]] = {k: [] for k in keep}
+        if self.kept and not new:
+            for key, points in read_metrics(run_dir.metrics).items():
+                if key in self.kept:
+                    self.kept[key] = points
         self._file = open(run_dir.metrics, "a", newline="")
         self._csv = csv.writer(self._file)
         if new:
@@ -100,6 +111,8 @@ class MetricsLogger:
         for key, value in metrics.items():
             value = float(value)
             self._csv.writerow([frames, wall, key, value])
+            if key in self.kept:
+                self.kept[key].append((frames, value))
             if self._tb is not None and math.isfinite(value):
                 self._tb.add_scalar(key, value, frames)
         self._file.flush()

@@ -68,7 +68,7 @@ from curriculum_rl.train.learner import (
     check_start_options,
     resolve_resume,
 )
-from curriculum_rl.train.plots import plot_learning_curve
+from curriculum_rl.train.plots import curve_metrics, plot_learning_curve
 from curriculum_rl.train.ppo import PPO, TrainingDivergedError
 from curriculum_rl.train.run_dir import MetricsLogger, RunDir
 
@@ -170,10 +170,14 @@ class Trainer:
             handoff=handoff,
         )
         self._transition_ckpts: set[Path] = set()
+        if self.resume_payload is not None:
+            # Before the logger opens metrics.csv: the file is rewritten without those rows.
+            _discard_metrics_after(self.run.metrics, self.counters.frames)
         self.logger = MetricsLogger(
             self.run,
             tensorboard=cfg.logger.backend == "tensorboard",
             elapsed_before=self.counters.wall_time_s,
+            keep=curve_metrics(self.plugin.primary_metric),
         )
         self.last_metrics: dict[str, float] = {}
         self.versions = library_versions()
@@ -386,8 +390,6 @@ class Trainer:
             else self.run.config
         )
         config_file.write_text(OmegaConf.to_yaml(cfg, resolve=True))
-        if resumed:
-            _discard_metrics_after(self.run.metrics, self.counters.frames)
         stage = self.curriculum.stage
         # A resumed run restarts its episodes: the env seed depends on where it resumes, so a
         # resumed run is reproducible from its checkpoint.
@@ -623,7 +625,9 @@ class Trainer:
 
     def _plot(self) -> None:
         if self.cfg.logger.plot:
-            plot_learning_curve(self.run.root, self.plugin.primary_metric, self.run.figure)
+            plot_learning_curve(
+                self.run.root, self.plugin.primary_metric, self.run.figure, self.logger.kept
+            )
 
     def _postfix(self) -> str:
         """The progress bar's text: the stage and how far it is from promotion."""

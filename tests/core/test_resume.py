@@ -43,3 +43,34 @@ def test_versions_are_recorded_and_a_change_is_warned_about_on_resume(tmp_path, 
     (event,) = [e for e in load_events(run / "events.jsonl") if e["event"] == "versions_changed"]
     assert event["changes"] == {"torch": ["1.11.0", versions["torch"]]}
     assert len(list_checkpoints(run / "checkpoints")) >= 2
+
+
+def test_a_resume_after_a_crash_keeps_the_metrics_it_writes(tmp_path):
+    """A crash after the 800-frame checkpoint left metric rows up to 2400: the resumed run moves
+    them aside and its own rows land in metrics.csv (it used to write into the replaced file)."""
+    from curriculum_rl.train.run_dir import read_metrics
+
+    require_pointmass()
+    run = tmp_path / "run"
+    train(cfg("total_frames=2400", "checkpoint.every_frames=800", "checkpoint.keep_last=5"), run)
+    for later in list_checkpoints(run / "checkpoints")[1:]:
+        later.unlink()
+    train(cfg("total_frames=2400", f"resume={run}"), run)
+    frames = [f for f, _ in read_metrics(run / "metrics.csv")["train/episodes"]]
+    assert frames == [400, 800, 1200, 1600, 2000, 2400]
+    discarded = [f for f, _ in read_metrics(run / "metrics.discarded.csv")["train/episodes"]]
+    assert discarded == [1200, 1600, 2000, 2400]
+
+
+def test_the_learning_curve_is_redrawn_without_rereading_metrics_csv(tmp_path, monkeypatch):
+    from curriculum_rl.train import plots
+
+    require_pointmass()
+
+    def no_reread(path):
+        raise AssertionError(f"the learning curve re-read {path}")
+
+    monkeypatch.setattr(plots, "read_metrics", no_reread)
+    run = tmp_path / "run"
+    train(cfg("total_frames=1600", "logger.plot=true"), run)
+    assert (run / "learning_curve.png").stat().st_size > 10_000
