@@ -122,20 +122,43 @@ def _run(cfg: Any, run_dir: Path | None = None) -> Any:
             from curriculum_rl.train.checkpoint import run_dir_of
 
             run_dir = run_dir_of(cfg.resume) or run_dir
+        from hydra.core.hydra_config import HydraConfig
+
+        overrides = list(HydraConfig.get().overrides.task)
+        cfg = _resumed(cfg, Path(run_dir), overrides)
         if cfg.get("init_from"):
             # init_from takes the network sizes from its checkpoint; only here is it known
             # which of them the command line set (a conflict is an error, not an override).
-            from hydra.core.hydra_config import HydraConfig
             from hydra.core.override_parser.overrides_parser import OverridesParser
 
             from curriculum_rl.train.learner import check_init_from
 
-            given = OverridesParser.create().parse_overrides(list(HydraConfig.get().overrides.task))
+            given = OverridesParser.create().parse_overrides(overrides)
             check_init_from(cfg, Path(run_dir), {o.key_or_group for o in given})
         return commands.train_command(cfg, Path(run_dir))
     if mode == "eval":
         return commands.evaluate_command(cfg, Path(run_dir))
     raise ConfigError(f"mode={mode!r}; choices: train, show, eval")
+
+
+def _resumed(cfg: Any, run_dir: Path, overrides: list[str]) -> Any:
+    """A resumed run's config: the one saved in its checkpoint with this command line's
+    overrides on top (printed); ``cfg`` itself for a new run."""
+    from curriculum_rl.config.resume import describe_changes, resumed_config
+    from curriculum_rl.train.checkpoint import load_checkpoint, load_newest_readable
+    from curriculum_rl.train.learner import resolve_resume
+
+    source = resolve_resume(cfg, run_dir)
+    if not source:
+        return cfg
+    if cfg.resume == "auto":
+        path, payload, _ = load_newest_readable(run_dir / "checkpoints")
+    else:
+        path, payload = load_checkpoint(source)
+    merged, changes = resumed_config(cfg, payload["config"], overrides)
+    changed = f" with {describe_changes(changes)}" if changes else ", unchanged"
+    print(f"resume: the config saved in {path}{changed}", file=sys.stderr)
+    return merged
 
 
 def import_sb3_main(argv: list[str]) -> None:

@@ -74,3 +74,28 @@ def test_the_learning_curve_is_redrawn_without_rereading_metrics_csv(tmp_path, m
     run = tmp_path / "run"
     train(cfg("total_frames=1600", "logger.plot=true"), run)
     assert (run / "learning_curve.png").stat().st_size > 10_000
+
+
+def test_resume_continues_the_saved_config_with_the_command_lines_overrides_on_top(tmp_path):
+    """A forgotten override cannot change a resumed run; a given one applies and is printed;
+    one that would break the run is refused."""
+    from tests.core.test_cli import run_cli
+
+    require_pointmass()
+    run = tmp_path / "run"
+    run_cli("task=pointmass", *TINY, "total_frames=800", "algo.lr=0.0001", f"run_dir={run}")
+    out = run_cli("task=pointmass", "total_frames=1600", "algo.epochs=2", f"resume={run}")
+    assert "resume: the config saved in" in out.stderr
+    assert "algo.epochs 1 -> 2" in out.stderr and "total_frames 800 -> 1600" in out.stderr
+    _, payload = load_checkpoint(run)
+    saved = payload["config"]
+    assert saved["algo"]["lr"] == 0.0001  # from the saved config, not the default
+    assert saved["algo"]["epochs"] == 2 and saved["collector"]["num_envs"] == 8  # TINY kept
+    for bad, message in (
+        (["task=hand_pose"], "task=hand_pose on resume, but the run is task=pointmass"),
+        (["task=pointmass", "algo.lstm_hidden=32"], "algo.lstm_hidden=32 on resume"),
+        (["task=pointmass", "curriculum=budget"], "curriculum=budget on resume"),
+    ):
+        failed = run_cli(*bad, "total_frames=2400", f"resume={run}", check=False)
+        assert failed.returncode == 2 and message in failed.stderr, failed.stderr
+        assert "Traceback" not in failed.stderr
