@@ -191,8 +191,11 @@ def _format_summary(plugin: Any, label: str, path: Path, summary: dict[str, floa
 def record_video(
     plugin: Any, actor: Any, params: Any, env_config: Any, seed: int, out: Path
 ) -> Path:
-    """Render one deterministic episode to a video (or PNG frames if no encoder is found)."""
+    """Render one deterministic episode to a video (MP4, or GIF without the video extra; see
+    :mod:`curriculum_rl.video`)."""
+    from curriculum_rl.envs.rendering import close_all_renderers
     from curriculum_rl.train.evaluation import run_episodes
+    from curriculum_rl.video import video_fps, write_video
 
     if plugin.render is None:
         raise ConfigError(f"task {plugin.name!r} has no renderer; evaluate.video is unavailable")
@@ -201,45 +204,11 @@ def record_video(
     try:
         env.set_params(params)
         run_episodes(env, actor, 1, seed, on_step=lambda _: frames.append(plugin.render(env, 0)))
+        fps = video_fps(env)
     finally:
+        close_all_renderers()  # while the GL context still exists (not at interpreter exit)
         env.close()
-    return _write_video(frames, out, fps=video_fps(env))
-
-
-def video_fps(env: Any) -> int:
-    """Frames per second of a video with one frame per control step: ``1 / dt`` of the env
-    (Baoding 40, pen and reorient 100)."""
-    dt = getattr(env, "dt", None) or getattr(env, "control_dt", None)
-    if not dt:
-        raise ConfigError(f"{type(env).__name__} has no control step dt; cannot time a video")
-    return max(1, int(round(1.0 / float(dt))))
-
-
-def _write_video(frames: list[np.ndarray], out: Path, fps: int) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib import animation
-    from matplotlib import pyplot as plt
-
-    fig = plt.figure(figsize=(frames[0].shape[1] / 100, frames[0].shape[0] / 100), dpi=100)
-    ax = fig.add_axes((0, 0, 1, 1))
-    ax.axis("off")
-    image = ax.imshow(frames[0])
-
-    def draw(i: int) -> Any:
-        image.set_data(frames[i])
-        return (image,)
-
-    anim = animation.FuncAnimation(fig, draw, frames=len(frames), blit=True)
-    try:
-        anim.save(str(out), writer=animation.FFMpegWriter(fps=fps))
-        result = out
-    except (FileNotFoundError, RuntimeError):
-        result = out.with_suffix(".gif")
-        anim.save(str(result), writer=animation.PillowWriter(fps=fps))
-    plt.close(fig)
-    return result
+    return write_video(frames, out, fps)
 
 
 __all__ = [

@@ -31,6 +31,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from curriculum_rl.envs.rendering import RendererCache
 from curriculum_rl.envs.rowops import row_norm
 from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.hand_env import (
@@ -305,7 +306,7 @@ class FreeHandEnv(HandTaskEnv):
         obs[rows, lay["act"]] = self.act[rows]
 
 
-_RENDERERS: dict[tuple[int, int, int], Any] = {}
+_RENDERERS = RendererCache()
 
 
 def render_env(env: FreeHandEnv, index: int = 0, width: int = 480, height: int = 360) -> np.ndarray:
@@ -313,10 +314,7 @@ def render_env(env: FreeHandEnv, index: int = 0, width: int = 480, height: int =
     ``MUJOCO_GL=osmesa``)."""
     model = env.sync_target_sites(index)
     data = env.sim.datas[index]
-    key = (id(model), width, height)
-    renderer = _RENDERERS.get(key)
-    if renderer is None:
-        renderer = _RENDERERS[key] = mujoco.Renderer(model, height=height, width=width)
+    renderer = _RENDERERS.get(model, width, height)
     camera = mujoco.MjvCamera()
     mujoco.mjv_defaultFreeCamera(model, camera)
     mujoco.mj_kinematics(model, data)

@@ -32,6 +32,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from curriculum_rl.envs.rendering import RendererCache
 from curriculum_rl_tasks import objects
 from curriculum_rl_tasks.hand_env import PROPRIO_HEAD as PROPRIO_HEAD
 from curriculum_rl_tasks.hand_env import HandEnvConfig, HandTaskEnv, Rows
@@ -213,7 +214,7 @@ class ObjectTaskEnv(HandTaskEnv):
         }
 
 
-_RENDERERS: dict[tuple[int, int, int], Any] = {}
+_RENDERERS = RendererCache()
 
 
 def render_object_env(
@@ -230,10 +231,7 @@ def render_object_env(
     The goal is the env's mocap body, set at every reset, so nothing needs syncing first.
     """
     model, data = env.sim.models[index], env.sim.datas[index]
-    key = (id(model), width, height)
-    renderer = _RENDERERS.get(key)
-    if renderer is None:
-        renderer = _RENDERERS[key] = mujoco.Renderer(model, height=height, width=width)
+    renderer = _RENDERERS.get(model, width, height)
     mujoco.mj_kinematics(model, data)
     camera = mujoco.MjvCamera()
     mujoco.mjv_defaultFreeCamera(model, camera)

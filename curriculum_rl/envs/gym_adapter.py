@@ -26,7 +26,7 @@ class GymTaskEnv(gym.Env):
         render_mode: gymnasium render mode (``None`` or ``"rgb_array"``).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 40}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 40}  # set per env from its dt
 
     def __init__(
         self,
@@ -40,6 +40,9 @@ class GymTaskEnv(gym.Env):
         n_obs, n_act = self.batched.observation_size, self.batched.action_size
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
+        dt = getattr(self.batched, "dt", None)
+        if dt:  # one rendered frame per control step (Baoding 40 Hz, pen and reorient 100 Hz)
+            self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / float(dt)))}
         self._episode_start = time.perf_counter()
 
     def reset(

@@ -6,7 +6,9 @@ from typing import Any
 
 import numpy as np
 
-_RENDERERS: dict[int, Any] = {}
+from curriculum_rl.envs.rendering import RendererCache
+
+_RENDERERS = RendererCache()
 
 
 def render(env: Any, index: int = 0, width: int = 480, height: int = 360) -> np.ndarray:
@@ -15,10 +17,7 @@ def render(env: Any, index: int = 0, width: int = 480, height: int = 360) -> np.
 
     model = env.sync_target_sites(index)
     data = env.sim.datas[index]
-    key = id(model)
-    renderer = _RENDERERS.get(key)
-    if renderer is None:
-        renderer = _RENDERERS[key] = mujoco.Renderer(model, height=height, width=width)
+    renderer = _RENDERERS.get(model, width, height)
     camera = mujoco.MjvCamera()
     mujoco.mjv_defaultFreeCamera(model, camera)
     camera.lookat[:] = data.xpos[env.scene.trapezium]

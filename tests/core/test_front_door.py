@@ -115,7 +115,7 @@ def test_no_folder_is_created_but_the_runs_own(tmp_path):
 def test_videos_play_at_the_envs_control_rate(task, fps):
     from curriculum_rl import load_task
     from curriculum_rl.build import resolve_env_config
-    from curriculum_rl.commands import video_fps
+    from curriculum_rl.video import video_fps
 
     plugin = load_task(task)
     env = plugin.make_env(1, plugin.params_type(), resolve_env_config(plugin, {}), 0)

@@ -60,19 +60,25 @@ def test_eval_reports_overall_and_per_condition(checkpoint):
     reason="offscreen rendering needs libOSMesa (apt-get install libosmesa6)",
 )
 def test_eval_records_a_video_of_one_episode(checkpoint):
+    """One frame per control step at the env's 40 Hz, renderers closed before exit."""
     env = {**os.environ, "MUJOCO_GL": "osmesa"}
-    out = run(
-        "task=baoding",
-        "mode=eval",
-        f"evaluate.checkpoint={checkpoint}",
-        "evaluate.on=P1",
-        "evaluate.episodes=2",
-        "evaluate.num_envs=2",
-        "evaluate.video=true",
-        env=env,
-    )
-    video = [line.split(": ", 1)[1] for line in out.splitlines() if line.startswith("video: ")]
+    args = ["task=baoding", "mode=eval", f"evaluate.checkpoint={checkpoint}", "evaluate.on=P1"]
+    args += ["evaluate.episodes=2", "evaluate.num_envs=2", "evaluate.video=true"]
+    done = subprocess.run([*CLI, *args], capture_output=True, text=True, env=env, timeout=900)
+    assert done.returncode == 0, done.stderr
+    assert "Exception ignored" not in done.stderr, done.stderr
+    lines = done.stdout.splitlines()
+    video = [line.split(": ", 1)[1] for line in lines if line.startswith("video: ")]
     assert video and os.path.getsize(video[0]) > 10_000
+    length = json.loads((checkpoint / "eval" / "P1" / "summary.json").read_text())
+    if video[0].endswith(".gif"):
+        from PIL import Image
+
+        with Image.open(video[0]) as gif:
+            # 25 ms per frame (40 Hz); GIF delays are multiples of 10 ms
+            assert 20 <= gif.info["duration"] <= 30
+            assert gif.n_frames >= 10
+    assert length["episodes"] == 2
 
 
 def test_the_ablation_grid_runs_as_one_multirun(tmp_path):
