@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import logging
 import sys
 import typing
 from pathlib import Path
@@ -157,7 +158,7 @@ def _resumed(cfg: Any, run_dir: Path, overrides: list[str]) -> Any:
         path, payload = load_checkpoint(source)
     merged, changes = resumed_config(cfg, payload["config"], overrides)
     changed = f" with {describe_changes(changes)}" if changes else ", unchanged"
-    print(f"resume: the config saved in {path}{changed}", file=sys.stderr)
+    logging.getLogger(__name__).info("resume: the config saved in %s%s", path, changed)
     return merged
 
 
@@ -266,8 +267,6 @@ _QUIET_LOGGERS = ("OpenGL",)
 
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
-    import logging
-
     for name in _QUIET_LOGGERS:
         logging.getLogger(name).setLevel(logging.WARNING)
     argv = list(sys.argv[1:] if argv is None else argv)

@@ -15,6 +15,7 @@ statistics and (shapes permitting) optimizer state come from the checkpoint.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import random
 import signal
@@ -71,6 +72,8 @@ from curriculum_rl.train.learner import (
 from curriculum_rl.train.plots import curve_metrics, plot_learning_curve
 from curriculum_rl.train.ppo import PPO, TrainingDivergedError
 from curriculum_rl.train.run_dir import MetricsLogger, RunDir
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -202,10 +205,10 @@ class Trainer:
         if cfg.get("resume") == "auto":
             path, payload, self._skipped_checkpoints = load_newest_readable(self.run.checkpoints)
             if self._skipped_checkpoints:
-                print(
-                    f"resume=auto: continuing from {path}, the newest readable checkpoint; "
-                    "skipped: " + "; ".join(self._skipped_checkpoints),
-                    file=sys.stderr,
+                log.warning(
+                    "resume=auto: continuing from %s, the newest readable checkpoint; skipped: %s",
+                    path,
+                    "; ".join(self._skipped_checkpoints),
                 )
         else:
             path, payload = load_checkpoint(resume)
@@ -276,10 +279,7 @@ class Trainer:
         changed = version_changes(self.resume_payload.get("versions"), self.versions)
         if changed:
             text = ", ".join(f"{k} {a} -> {b}" for k, (a, b) in changed.items())
-            print(
-                f"warning: resuming with other versions than the checkpoint's: {text}",
-                file=sys.stderr,
-            )
+            log.warning("resuming with other versions than the checkpoint's: %s", text)
             self.run.event("versions_changed", changes=changed)
 
     def _start_at(self, ref: str | int | None) -> None:
@@ -435,7 +435,7 @@ class Trainer:
         try:
             with _GracefulStop() as stop:
                 while self.counters.frames < int(cfg.total_frames) and not finished:
-                    finished = self._iteration(progress)
+                    finished = self._iteration(progress, stop)
                     if stop.requested:  # between iterations the state is consistent: save it
                         path = self._write_checkpoint()
                         self.run.event(
@@ -483,10 +483,12 @@ class Trainer:
             self.last_metrics,
         )
 
-    def _iteration(self, progress: Any) -> bool:
+    def _iteration(self, progress: Any, stop: Any = None) -> bool:
         cfg, c = self.cfg, self.counters
         t0 = time.perf_counter()
-        batch = self._collect(int(self.ppo.settings["steps_per_env"]))
+        batch = self._collect(int(self.ppo.settings["steps_per_env"]), stop)
+        if batch is None:  # a stop was requested mid-collection: nothing of it is counted
+            return False
         t_collect = time.perf_counter() - t0
         obs = batch.get("observation")
         if (
@@ -534,9 +536,16 @@ class Trainer:
         progress.set_postfix_str(self._postfix(), refresh=False)
         return finished
 
-    def _collect(self, steps_per_env: int) -> Any:
+    def _collect(self, steps_per_env: int, stop: Any = None) -> Any:
+        """One PPO batch, rollout by rollout; ``None`` if ``stop`` is requested before it is
+        complete (a long batch, e.g. 4096 steps per env, must not outlast a preemption's
+        warning time: the partial batch is dropped and the run checkpoints at once)."""
         rollout = int(self.cfg.collector.rollout_length)
-        parts = [self._collector.next_batch() for _ in range(steps_per_env // rollout)]
+        parts = []
+        for _ in range(steps_per_env // rollout):
+            if parts and stop is not None and stop.requested:
+                return None
+            parts.append(self._collector.next_batch())
         return parts[0] if len(parts) == 1 else torch.cat(parts, dim=1)
 
     def _episode_stats(self, batch: Any) -> dict[str, float]:
@@ -677,7 +686,7 @@ class _GracefulStop:
             raise KeyboardInterrupt
         self.requested = signal.Signals(signum).name
         print(
-            f"\n{self.requested}: stopping after this iteration with a checkpoint "
+            f"\n{self.requested}: stopping with a checkpoint after this rollout "
             "(press Ctrl-C again to stop now)",
             file=sys.stderr,
         )

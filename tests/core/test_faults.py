@@ -97,7 +97,7 @@ def test_a_crafted_checkpoint_is_refused_without_running(tmp_path):
     assert not marker.exists()
 
 
-def test_resume_auto_falls_back_to_the_newest_readable_checkpoint(tmp_path, capsys):
+def test_resume_auto_falls_back_to_the_newest_readable_checkpoint(tmp_path, caplog):
     """A requeued job after a crash mid-write: resume=auto skips the truncated newest checkpoint
     and says which one it used; naming the corrupt file explicitly stays an error."""
     run = tmp_path / "run"
@@ -107,7 +107,7 @@ def test_resume_auto_falls_back_to_the_newest_readable_checkpoint(tmp_path, caps
     newest.write_bytes(newest.read_bytes()[:1000])  # truncated, as a crash mid-write leaves it
     result = train(cfg("total_frames=2400", "resume=auto"), run)
     assert result.frames == 2400
-    assert f"continuing from {kept[-2]}" in capsys.readouterr().err
+    assert f"continuing from {kept[-2]}" in caplog.text
     resumed = [e for e in load_events(run / "events.jsonl") if e["event"] == "resume"]
     assert resumed[-1]["checkpoint"] == str(kept[-2])
     assert str(newest) in resumed[-1]["skipped_unreadable"][0]

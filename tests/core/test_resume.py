@@ -29,7 +29,7 @@ def test_a_run_resumes_with_another_env_count_and_worker_layout(tmp_path):
     assert after["reward_scaler"]["stats.count"] > before["reward_scaler"]["stats.count"]
 
 
-def test_versions_are_recorded_and_a_change_is_warned_about_on_resume(tmp_path, capsys):
+def test_versions_are_recorded_and_a_change_is_warned_about_on_resume(tmp_path, caplog):
     require_pointmass()
     run = tmp_path / "run"
     train(cfg("total_frames=800"), run)
@@ -39,7 +39,7 @@ def test_versions_are_recorded_and_a_change_is_warned_about_on_resume(tmp_path, 
     assert versions["torch"] and versions["mujoco"] and versions["curriculum-rl"] == "0.1.0"
     save_checkpoint(path, {**payload, "versions": {**payload["versions"], "torch": "1.11.0"}})
     train(cfg("total_frames=1600", f"resume={run}"), run)
-    assert f"torch 1.11.0 -> {versions['torch']}" in capsys.readouterr().err
+    assert f"torch 1.11.0 -> {versions['torch']}" in caplog.text
     (event,) = [e for e in load_events(run / "events.jsonl") if e["event"] == "versions_changed"]
     assert event["changes"] == {"torch": ["1.11.0", versions["torch"]]}
     assert len(list_checkpoints(run / "checkpoints")) >= 2
@@ -85,8 +85,9 @@ def test_resume_continues_the_saved_config_with_the_command_lines_overrides_on_t
     run = tmp_path / "run"
     run_cli("task=pointmass", *TINY, "total_frames=800", "algo.lr=0.0001", f"run_dir={run}")
     out = run_cli("task=pointmass", "total_frames=1600", "algo.epochs=2", f"resume={run}")
-    assert "resume: the config saved in" in out.stderr
-    assert "algo.epochs 1 -> 2" in out.stderr and "total_frames 800 -> 1600" in out.stderr
+    log = (run / "cli.log").read_text()  # the project's lines go to Hydra's job log too
+    assert "resume: the config saved in" in log and "resume: the config saved in" in out.stdout
+    assert "algo.epochs 1 -> 2" in log and "total_frames 800 -> 1600" in log
     _, payload = load_checkpoint(run)
     saved = payload["config"]
     assert saved["algo"]["lr"] == 0.0001  # from the saved config, not the default
@@ -99,3 +100,29 @@ def test_resume_continues_the_saved_config_with_the_command_lines_overrides_on_t
         failed = run_cli(*bad, "total_frames=2400", f"resume={run}", check=False)
         assert failed.returncode == 2 and message in failed.stderr, failed.stderr
         assert "Traceback" not in failed.stderr
+
+
+def test_a_stop_requested_mid_batch_drops_the_partial_batch(tmp_path):
+    """Late stages collect 4096 steps per env per batch: a preemption's warning must not wait
+    for the whole batch. Collection stops after the current rollout and nothing is counted."""
+    from types import SimpleNamespace
+
+    from curriculum_rl.train.trainer import Trainer
+
+    require_pointmass()
+    trainer = Trainer(
+        cfg("algo.steps_per_env=200", "collector.rollout_length=50", "total_frames=8000"),
+        tmp_path / "run",
+    )
+    stop = SimpleNamespace(requested=None)
+    calls = []
+
+    class Collector:
+        def next_batch(self):
+            calls.append(1)
+            stop.requested = "SIGUSR2"  # arrives during the first rollout
+            return object()
+
+    trainer._collector = Collector()
+    assert trainer._iteration(progress=None, stop=stop) is False
+    assert len(calls) == 1 and trainer.counters.frames == 0 and trainer.counters.iterations == 0
