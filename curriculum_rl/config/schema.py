@@ -132,8 +132,16 @@ class EvalConfig:
 class LoggerConfig:
     """Where metrics go."""
 
-    # `csv` (metrics.csv in the run directory) or `tensorboard` (also writes tb/).
+    # `csv` (metrics.csv in the run directory, always written: the source of truth), or also
+    # `tensorboard` (tb/), `wandb` (Weights & Biases) or `mlflow` (MLflow), through TorchRL's
+    # loggers.
     backend: str = "csv"
+    # W&B project / MLflow experiment name.
+    project: str = "curriculum-rl"
+    # W&B without a server: the run is kept under <run dir>/wandb (`wandb sync` uploads it).
+    offline: bool = False
+    # MLflow tracking URI (default: sqlite:///<run dir>/mlflow.db).
+    tracking_uri: str | None = None
     # Console progress bar.
     progress: bool = True
     # Write learning_curve.png (eval metric vs frames, stage boundaries marked).

@@ -19,7 +19,7 @@ from curriculum_rl.build import ConfigError
 
 CHOICES: dict[str, tuple[str, ...]] = {
     "mode": ("train", "show", "eval"),
-    "logger.backend": ("csv", "tensorboard"),
+    "logger.backend": ("csv", "tensorboard", "wandb", "mlflow"),
     "curriculum.after_last": ("continue", "stop"),
     "curriculum.handoff": ("best", "current"),
 }

@@ -58,25 +58,32 @@ class RunDir:
 
 
 class MetricsLogger:
-    """Writes scalar metrics to ``metrics.csv`` (always) and TensorBoard (optionally).
+    """Writes scalar metrics to ``metrics.csv`` (always) and optionally to TensorBoard, W&B or
+    MLflow (the latter two through TorchRL's loggers).
 
     Metric names are a contract: ``train/*``, ``eval/*``, ``curriculum/*``, ``time/*``.
 
     Args:
         run_dir: the run directory.
-        tensorboard: also write TensorBoard event files under ``tb/``.
+        backend: ``csv``, ``tensorboard``, ``wandb`` or ``mlflow``.
         elapsed_before: seconds of training before this process (a resumed run's checkpoint),
             so ``wall_time_s`` continues across resumes.
         keep: metrics also kept in memory (:attr:`kept`, e.g. for the learning curve), read
             once from an existing ``metrics.csv`` and then appended to.
+        project: W&B project / MLflow experiment name.
+        offline: W&B without a server (kept under ``<run dir>/wandb``).
+        tracking_uri: MLflow tracking URI (default ``sqlite:///<run dir>/mlflow.db``).
     """
 
     def __init__(
         self,
         run_dir: RunDir,
-        tensorboard: bool = False,
+        backend: str = "csv",
         elapsed_before: float = 0.0,
         keep: Iterable[str] = (),
+        project: str = "curriculum-rl",
+        offline: bool = False,
+        tracking_uri: str | None = None,
     ) -> None:
         self.run_dir = run_dir
         self._start = time.time() - float(elapsed_before)
@@ -90,16 +97,12 @@ class MetricsLogger:
         self._csv = csv.writer(self._file)
         if new:
             self._csv.writerow(["frames", "wall_time_s", "metric", "value"])
-        self._tb = None
-        if tensorboard:
-            try:
-                from torch.utils.tensorboard import SummaryWriter
-            except ImportError as exc:  # pragma: no cover - depends on the install
-                raise ImportError(
-                    "logger.backend=tensorboard needs the tensorboard package: "
-                    "pip install 'curriculum-rl[tensorboard]'"
-                ) from exc
-            self._tb = SummaryWriter(str(run_dir.tensorboard))
+        self._tb = _tensorboard(run_dir) if backend == "tensorboard" else None
+        self._tracker = None
+        if backend == "wandb":
+            self._tracker = _wandb(run_dir, project, offline)
+        elif backend == "mlflow":
+            self._tracker = _mlflow(run_dir, project, tracking_uri)
 
     def elapsed(self) -> float:
         """Seconds of training so far, including those before a resume."""
@@ -113,6 +116,10 @@ class MetricsLogger:
             self._csv.writerow([frames, wall, key, value])
             if key in self.kept:
                 self.kept[key].append((frames, value))
+        if self._tracker is not None:
+            finite = {k: float(v) for k, v in metrics.items() if math.isfinite(float(v))}
+            if finite:
+                self._tracker.log_metrics(finite, step=frames)
             if self._tb is not None and math.isfinite(value):
                 self._tb.add_scalar(key, value, frames)
         self._file.flush()
@@ -120,6 +127,9 @@ class MetricsLogger:
     def close(self) -> None:
         """Flush and close the writers."""
         self._file.close()
+        if self._tracker is not None:
+            _finish(self._tracker)
+            self._tracker = None
         if self._tb is not None:
             self._tb.close()
 
@@ -143,3 +153,70 @@ def load_events(path: str | Path) -> list[dict[str, Any]]:
     """Read ``events.jsonl`` back."""
     with open(path) as f:
         return [json.loads(line) for line in f if line.strip()]
+
+
+def _tensorboard(run_dir: RunDir) -> Any:
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise ImportError(
+            "logger.backend=tensorboard needs the tensorboard package: "
+            "pip install 'curriculum-rl[tensorboard]'"
+        ) from exc
+    return SummaryWriter(str(run_dir.tensorboard))
+
+
+def _run_name(run_dir: RunDir) -> str:
+    return run_dir.root.name
+
+
+def _wandb(run_dir: RunDir, project: str, offline: bool) -> Any:
+    """A TorchRL W&B logger; the run id follows from the run directory, so a resumed run
+    continues the same W&B run."""
+    import hashlib
+    import os
+
+    try:
+        import wandb  # noqa: F401
+        from torchrl.record.loggers.wandb import WandbLogger
+    except ImportError as exc:
+        raise ImportError(
+            "logger.backend=wandb needs the wandb package: pip install 'curriculum-rl[wandb]'"
+        ) from exc
+    if offline:
+        os.environ["WANDB_MODE"] = "offline"
+    run_id = hashlib.sha1(str(run_dir.root).encode()).hexdigest()[:16]
+    return WandbLogger(
+        _run_name(run_dir),
+        offline=offline,
+        save_dir=str(run_dir.root),
+        id=run_id,
+        project=project,
+        log_env_packages=False,
+        mode="offline" if offline else None,
+    )
+
+
+def _mlflow(run_dir: RunDir, project: str, tracking_uri: str | None) -> Any:
+    try:
+        import mlflow  # noqa: F401
+        from torchrl.record.loggers.mlflow import MLFlowLogger
+    except ImportError as exc:
+        raise ImportError(
+            "logger.backend=mlflow needs the mlflow package: pip install 'curriculum-rl[mlflow]'"
+        ) from exc
+    uri = tracking_uri or f"sqlite:///{run_dir.root / 'mlflow.db'}"
+    return MLFlowLogger(project, uri, tags={"run_dir": str(run_dir.root)})
+
+
+def _finish(tracker: Any) -> None:
+    experiment = getattr(tracker, "experiment", None)
+    finish = getattr(experiment, "finish", None)
+    if callable(finish):  # W&B
+        finish()
+    else:
+        import sys
+
+        mlflow = sys.modules.get("mlflow")
+        if mlflow is not None:
+            mlflow.end_run()

@@ -178,9 +178,12 @@ class Trainer:
             _discard_metrics_after(self.run.metrics, self.counters.frames)
         self.logger = MetricsLogger(
             self.run,
-            tensorboard=cfg.logger.backend == "tensorboard",
+            backend=str(cfg.logger.backend),
             elapsed_before=self.counters.wall_time_s,
             keep=curve_metrics(self.plugin.primary_metric),
+            project=str(cfg.logger.get("project", "curriculum-rl")),
+            offline=bool(cfg.logger.get("offline", False)),
+            tracking_uri=cfg.logger.get("tracking_uri"),
         )
         self.last_metrics: dict[str, float] = {}
         self.versions = library_versions()

@@ -31,7 +31,7 @@ def _fails(capsys, *args: str) -> str:
         ("algo.lr=0", "algo.lr=0.0 is out of range: must be a number > 0"),
         ("algo.mlp_hidden=[256,0]", "every width must be an integer >= 1"),
         ("collector.workers=3", "does not split evenly over collector.workers=3"),
-        ("logger.backend=tb", "logger.backend='tb'; choices: csv, tensorboard"),
+        ("logger.backend=tb", "logger.backend='tb'; choices: csv, tensorboard, wandb, mlflow"),
         ("mode=shw", "mode='shw'; choices: train, show, eval"),
         ("curriculum.after_last=halt", "curriculum.after_last='halt'; choices: continue, stop"),
         ("curriculum.handoff=last", "curriculum.handoff='last'; choices: best, current"),
