@@ -1,4 +1,6 @@
-"""A gymnasium view of a single-env :class:`BatchedEnv`, for ``gymnasium.make`` and other libraries.
+"""Gymnasium views of a :class:`BatchedEnv`, for ``gymnasium.make`` / ``make_vec`` and other
+libraries: :class:`GymTaskEnv` (one env) and :class:`GymTaskVectorEnv` (all ``N`` envs of one
+batched env, ``gymnasium.make_vec(id, num_envs=N)``, stepped together as the trainer steps them).
 
 The task's ``info`` stays lean: per-episode statistics appear only on the step that ends the
 episode (under ``info["episode"]``, with gymnasium's ``RecordEpisodeStatistics`` keys ``r``,
@@ -79,6 +81,101 @@ class GymTaskEnv(gym.Env):
         self.batched.close()
 
 
+class GymTaskVectorEnv(gym.vector.VectorEnv):
+    """``N`` envs of one :class:`BatchedEnv` as a gymnasium vector env (next-step autoreset:
+    the step after an episode ends returns that env's reset observation, reward 0 and no
+    termination, and ignores its action, as gymnasium's own vector envs do by default).
+
+    Episode statistics come on the step that ends an episode, as ``info["episode"]`` (arrays
+    over the envs, with ``r``, ``l``, ``t``) and the mask ``info["_episode"]``.
+    """
+
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP, "render_fps": 40}
+
+    def __init__(self, batched: BatchedEnv) -> None:
+        self.batched = batched
+        self.num_envs = n = batched.num_envs
+        n_obs, n_act = batched.observation_size, batched.action_size
+        self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (n_obs,), np.float32)
+        self.single_action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, n)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, n)
+        dt = getattr(batched, "dt", None)
+        if dt:
+            self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / float(dt)))}
+        self._ended = np.zeros(n, dtype=bool)
+        self._episode_start = np.full(n, time.perf_counter())
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None:
+            self.batched.seed(int(seed))
+        if options and "params" in options:
+            self.batched.set_params(options["params"])
+        self._ended[:] = False
+        self._episode_start[:] = time.perf_counter()
+        return self.batched.reset(), {}
+
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        # Envs whose episode ended at the last step are frozen by the batched env (their
+        # action is ignored); they restart below, after the others have stepped.
+        restart = self._ended.copy()
+        result = self.batched.step(np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1))
+        obs, reward = result.observation, result.reward.astype(np.float64)
+        terminated, truncated = result.terminated.copy(), result.truncated.copy()
+        ended = (terminated | truncated) & ~restart
+        info: dict[str, Any] = {}
+        if ended.any():
+            now = time.perf_counter()
+            stats = {k: np.where(ended, v, 0.0) for k, v in result.episode.items()}
+            stats.update(
+                r=np.where(ended, result.episode["episode_return"], 0.0),
+                l=np.where(ended, result.episode["episode_length"], 0).astype(np.int64),
+                t=np.where(ended, np.round(now - self._episode_start, 6), 0.0),
+            )
+            info["episode"], info["_episode"] = stats, ended
+        if restart.any():
+            obs = self.batched.reset(restart)
+            reward[restart] = 0.0
+            terminated[restart] = truncated[restart] = False
+            self._episode_start[restart] = time.perf_counter()
+        self._ended = ended
+        return obs, reward, terminated, truncated, info
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self.batched.close()
+
+
+def _variant_env(task: str, variant: str, env_config: dict[str, Any] | None) -> tuple:
+    """``(plugin, params, env config)`` of a task variant."""
+    from curriculum_rl.build import resolve_env_config
+    from curriculum_rl.registry import load_task
+
+    plugin = load_task(task)
+    if variant not in plugin.variants:
+        raise ValueError(
+            f"task {task!r} has no variant {variant!r}; variants: {', '.join(plugin.variants)}"
+        )
+    return plugin, plugin.variants[variant], resolve_env_config(plugin, env_config or {})
+
+
+def make_gym_vector_env(
+    task: str,
+    variant: str,
+    num_envs: int = 1,
+    env_config: dict[str, Any] | None = None,
+    seed: int = 0,
+    **_: Any,
+) -> GymTaskVectorEnv:
+    """``num_envs`` envs of ``task``'s ``variant`` in one batched env (a gymnasium vector entry
+    point: ``gymnasium.make_vec(id, num_envs=16)``)."""
+    plugin, params, config = _variant_env(task, variant, env_config)
+    return GymTaskVectorEnv(plugin.make_env(int(num_envs), params, config, seed))
+
+
 def make_gym_env(
     task: str,
     variant: str,
@@ -95,16 +192,7 @@ def make_gym_env(
         env_config: overrides of the task's env config (as ``task.env.*``).
         seed: initial seed (``reset(seed=...)`` re-seeds).
     """
-    from curriculum_rl.build import resolve_env_config
-    from curriculum_rl.registry import load_task
-
-    plugin = load_task(task)
-    if variant not in plugin.variants:
-        raise ValueError(
-            f"task {task!r} has no variant {variant!r}; variants: {', '.join(plugin.variants)}"
-        )
-    params = plugin.variants[variant]
-    config = resolve_env_config(plugin, env_config or {})
+    plugin, params, config = _variant_env(task, variant, env_config)
     render = None
     if plugin.render is not None:
         render = lambda env: plugin.render(env, 0)  # noqa: E731
@@ -122,6 +210,7 @@ def register_gym_ids(task: str, ids: dict[str, str]) -> None:
             gym.register(
                 env_id,
                 entry_point="curriculum_rl.envs.gym_adapter:make_gym_env",
+                vector_entry_point="curriculum_rl.envs.gym_adapter:make_gym_vector_env",
                 kwargs={"task": task, "variant": variant},
                 disable_env_checker=False,
             )

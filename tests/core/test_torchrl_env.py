@@ -95,3 +95,51 @@ def test_a_collector_carries_recurrent_state_and_resets_it_at_episode_starts():
     assert (h[starts] == 0).all() and (h[~starts].abs().sum(-1) > 0).all()
     # the state stored at step t+1 is the one the policy produced at step t
     torch.testing.assert_close(batch["actor_h"][:, 1:4], batch["next", "actor_h"][:, 0:3])
+
+
+def test_make_vec_steps_the_batched_env_with_next_step_autoreset():
+    """gymnasium.make_vec(id, num_envs=N) is the batched env itself behind the VectorEnv API:
+    the same observations and rewards as stepping the batched env, and the step after an
+    episode ends returns that env's reset observation with reward 0 (its action ignored)."""
+    import gymnasium as gym
+
+    import curriculum_rl_tasks.baoding  # noqa: F401  (registers the ids)
+    from curriculum_rl.envs.gym_adapter import make_gym_vector_env
+
+    vec = gym.make_vec(
+        "curriculum_rl/BaodingP1-v0", num_envs=4, vectorization_mode="vector_entry_point"
+    )
+    ref = make_gym_vector_env("baoding", "P1", num_envs=4).batched
+    try:
+        obs, _ = vec.reset(seed=3)
+        ref.seed(3)
+        np.testing.assert_array_equal(obs, ref.reset())
+        rng = np.random.default_rng(0)
+        ended_before = np.zeros(4, dtype=bool)
+        seen_end = seen_restart = False
+        for _ in range(60):
+            actions = rng.uniform(-1, 1, (4, 39)).astype(np.float32)
+            obs, reward, terminated, truncated, info = vec.step(actions)
+            expected = ref.step(actions)
+            ended = expected.terminated | expected.truncated
+            running = ~ended_before
+            np.testing.assert_array_equal(obs[running], expected.observation[running])
+            np.testing.assert_allclose(reward[running], expected.reward[running], rtol=1e-6)
+            if ended_before.any():  # these restarted now
+                np.testing.assert_array_equal(
+                    obs[ended_before], ref.reset(ended_before)[ended_before]
+                )
+                assert not reward[ended_before].any() and not terminated[ended_before].any()
+                seen_restart = True
+            new_ends = ended & running
+            if new_ends.any():
+                assert (info["_episode"] == new_ends).all()
+                np.testing.assert_allclose(
+                    info["episode"]["l"][new_ends], expected.episode["episode_length"][new_ends]
+                )
+                seen_end = True
+            ended_before = new_ends
+        assert seen_end and seen_restart
+    finally:
+        vec.close()
+        ref.close()
