@@ -131,7 +131,7 @@ class PPO:
             flat.get("observation"),
             flat.get("critic_h"),
             flat.get("critic_c"),
-            torch.zeros(flat.shape[0], 1, dtype=torch.bool),
+            torch.zeros(flat.shape[0], 1, dtype=torch.bool, device=flat.device),
         )
         nxt.set("state_value", value.reshape(*batch.shape, 1))
         return self.gae(batch)
@@ -156,7 +156,7 @@ class PPO:
         totals = dict.fromkeys((*_LOGGED, "grad_norm"), 0.0)
         count = 0
         for _ in range(int(s["epochs"])):
-            order = torch.randperm(chunks.shape[0])
+            order = torch.randperm(chunks.shape[0], device=chunks.device)
             for start in range(0, chunks.shape[0] - per_mb + 1, per_mb):
                 minibatch = chunks[order[start : start + per_mb]]
                 out = self.loss(minibatch)

@@ -122,6 +122,12 @@ def build_networks(cfg: Any, obs_dim: int, act_dim: int) -> tuple[RecurrentActor
     return actor, critic
 
 
+def needs_acting_copies(device: torch.device) -> bool:
+    """Whether collection and evaluation need CPU copies of the networks (a learner off the
+    CPU; the envs and their policy calls stay on the CPU)."""
+    return device.type != "cpu"
+
+
 def recurrent_state_spec(actor: RecurrentActor, critic: RecurrentCritic) -> dict[str, tuple]:
     """The recurrent-state entries the envs must zero at episode starts."""
     a, c = actor.trunk.state_shape, critic.trunk.state_shape
@@ -147,7 +153,14 @@ class Trainer:
         probe = self.plugin.make_env(1, self.curriculum.stage.params, self.env_config, 0)
         obs_dim, act_dim = probe.observation_size, probe.action_size
         probe.close()
-        self.actor, self.critic = build_networks(cfg, obs_dim, act_dim)
+        # The learner (networks, PPO update, GAE) on `device`; envs, collection and evaluation
+        # on the CPU with acting copies of the networks, synced after every update.
+        self.device = torch.device(str(cfg.get("device", "cpu")))
+        self.actor, self.critic = (m.to(self.device) for m in build_networks(cfg, obs_dim, act_dim))
+        if needs_acting_copies(self.device):
+            self.acting = build_networks(cfg, obs_dim, act_dim)
+        else:
+            self.acting = (self.actor, self.critic)
         self.obs_norm = self.actor.trunk.obs_norm
         self.ppo = PPO(self.actor, self.critic, self.curriculum.algo_settings(self.base_algo))
         num_envs = int(cfg.collector.num_envs)
@@ -189,6 +202,7 @@ class Trainer:
         self.versions = library_versions()
         self._collector: ExperienceCollector | None = None
         self._eval_env = None
+        self._sync_policy()  # the acting copies start from the restored / initial weights
 
     # ----------------------------------------------------------------- setup helpers
     def _starting_point(self, cfg: DictConfig) -> tuple[DictConfig, Any]:
@@ -310,8 +324,7 @@ class Trainer:
         best = self.stage_best.take(previous)
         if mode == "best" and best is not None:
             self.learner.load(best)
-            if self._collector is not None:
-                self._collector.sync_policy()
+            self._sync_policy()
             return {
                 "handoff": "best",
                 "handoff_frame": best["frame"],
@@ -331,6 +344,15 @@ class Trainer:
             )
         return fields
 
+    def _sync_policy(self) -> None:
+        """The learner's weights and normaliser to the acting copies and the env workers."""
+        actor, critic = self.acting
+        if actor is not self.actor:
+            actor.load_state_dict(self.actor.state_dict())
+            critic.load_state_dict(self.critic.state_dict())
+        if self._collector is not None:
+            self._collector.sync_policy()
+
     def set_env_params(self, params: Any, version: int) -> None:
         assert self._collector is not None
         self._collector.set_params(params, version)
@@ -345,8 +367,7 @@ class Trainer:
     def reset_normalizer(self) -> None:
         self.obs_norm.reset_statistics()
         self.reward_scaler.reset_statistics()
-        if self._collector is not None:
-            self._collector.sync_policy()
+        self._sync_policy()
 
     def log_event(self, kind: str, **fields: Any) -> None:
         self.run.event(kind, **fields)
@@ -399,7 +420,7 @@ class Trainer:
         env_seed = int(cfg.seed) + 7919 * self.counters.iterations
         self._collector = ExperienceCollector(
             EnvFactory(self.plugin.make_env, stage.params, self.env_config),
-            CollectorPolicy(self.actor, self.critic),
+            CollectorPolicy(*self.acting),
             num_envs=int(cfg.collector.num_envs),
             workers=int(cfg.collector.workers),
             rollout_length=int(cfg.collector.rollout_length),
@@ -511,11 +532,13 @@ class Trainer:
             scaled = self.reward_scaler.scale_batch(reward.squeeze(-1), done).unsqueeze(-1)
             batch.set(("next", "reward"), scaled)
         t1 = time.perf_counter()
+        if batch.device != self.device:
+            batch = batch.to(self.device)
         self.ppo.compute_advantages(batch)
         metrics.update(self.ppo.update(batch))
         if bool(cfg.algo.normalize_observations):
-            self.obs_norm.update(obs)
-        self._collector.sync_policy()
+            self.obs_norm.update(obs.to(self.device))
+        self._sync_policy()
         t_update = time.perf_counter() - t1
         metrics.update(
             {
@@ -580,7 +603,7 @@ class Trainer:
             )
         results = evaluate(
             None,
-            self.actor,
+            self.acting[0],
             params,
             int(cfg.eval.episodes),
             int(cfg.eval.num_envs),

@@ -190,3 +190,25 @@ def test_a_stage_can_unroll_the_lstm_through_whole_env_runs(faulty, tmp_path):
     assert [updates[f] for f in frames] == [2.0, 2.0, 4.0, 4.0]
     losses = dict(metrics["train/loss_objective"])
     assert all(math.isfinite(losses[f]) for f in frames)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_learner_off_the_cpu_acts_through_synced_cpu_copies(tmp_path, monkeypatch, workers):
+    """The device plumbing, exercised on the CPU: with acting copies (what a CUDA learner
+    gets), collection and evaluation use CPU networks that equal the learner after every
+    update, and the run trains and checkpoints as without them."""
+    from curriculum_rl.train import trainer as trainer_module
+
+    require_pointmass()
+    monkeypatch.setattr(trainer_module, "needs_acting_copies", lambda device: True)
+    cfg = compose(["task=pointmass", *TINY, "total_frames=1600", f"collector.workers={workers}"])
+    run = Trainer(cfg, tmp_path / "run")
+    actor, critic = run.acting
+    assert actor is not run.actor and critic is not run.critic
+    assert actor.trunk.obs_norm is critic.trunk.obs_norm  # one normaliser, as the learner's
+    result = run.run_training()
+    assert result.frames == 1600
+    for copy, learner in ((actor, run.actor), (critic, run.critic)):
+        for key, value in learner.state_dict().items():
+            assert torch.equal(copy.state_dict()[key], value.cpu()), key
+    assert float(actor.trunk.obs_norm.count) > 1.0  # statistics reached the copies too
