@@ -12,6 +12,8 @@ Modules (each imported on first use, so ``import curriculum_rl.analysis`` stays 
 ``csi_runner``  CSI in the simulator (:func:`simulate_csi`, :func:`run_csi`)
 ``muscles``     active muscles vs activation threshold
 ``tangling``    tangling Q per time step, per episode, per layer
+``embedding``   3D UMAP of each layer, coloured by condition and phase (needs umap-learn)
+``signals``     which recorded signal is read: clipped action, muscle excitation (``ctrl``)
 ``decoding``    linear/logistic decoding per layer
 ``direction``   rotation-direction decoding from pose PCs
 ``figures``     matplotlib figures for each analysis (PNG)
@@ -69,6 +71,7 @@ _EXPORTS = {
         "decode_layers",
     ),
     "direction": ("DirectionDecoding", "direction_decoding"),
+    "embedding": ("UMAPResult", "embed_layers"),
     "recorder": ("record_rollouts", "RecordingResult"),
     "activations": ("policy_layers", "layer_names"),
     "presets": ("Preset", "presets_for", "resolve_preset"),
@@ -76,7 +79,7 @@ _EXPORTS = {
     "report": ("make_report",),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
-_MODULES = (*_EXPORTS, "figures", "pipeline", "cli", "writer", "reader", "results")
+_MODULES = (*_EXPORTS, "figures", "pipeline", "cli", "writer", "reader", "results", "signals")
 
 __all__ = sorted(_WHERE)
 

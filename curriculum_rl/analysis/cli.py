@@ -8,6 +8,7 @@ Subcommands (``curriculum-rl-analyze <command> --help`` for all options)::
     csi       CHECKPOINT --pcs DATASET --out DIR [--on V] [--episodes N] [--k SPEC]
     muscles   DATASET --out DIR [--field F]   active muscles vs activation threshold
     tangling  DATASET --out DIR               tangling Q per layer
+    umap      DATASET --out DIR               3D UMAP per layer (needs umap-learn)
     decode    DATASET --out DIR               per-layer decoding + direction from pose PCs
     report    CHECKPOINT --out DIR [--dataset DATASET | --preset P | --on V]
 
@@ -110,7 +111,13 @@ def _dataset(args: argparse.Namespace) -> Any:
 def _synergies(args: argparse.Namespace) -> None:
     from curriculum_rl.analysis.pipeline import run_synergies
 
-    _say(run_synergies(_dataset(args), args.out, condition_field=args.condition_field).lines)
+    section = run_synergies(
+        _dataset(args),
+        args.out,
+        condition_field=args.condition_field,
+        muscle_signal=args.muscle_signal,
+    )
+    _say(section.lines)
 
 
 def _muscles(args: argparse.Namespace) -> None:
@@ -133,6 +140,19 @@ def _tangling(args: argparse.Namespace) -> None:
     _say(run_tangling(_dataset(args), args.out, layers=layers, frequency=args.frequency).lines)
 
 
+def _umap(args: argparse.Namespace) -> None:
+    from curriculum_rl.analysis.pipeline import run_umap
+
+    section = run_umap(
+        _dataset(args),
+        args.out,
+        layers=args.layers.split(",") if args.layers else None,
+        condition_field=args.condition_field,
+        max_rows=args.max_rows,
+    )
+    _say(section.lines)
+
+
 def _decode(args: argparse.Namespace) -> None:
     from curriculum_rl.analysis.pipeline import AnalysisError, run_decoding, run_direction
 
@@ -145,10 +165,15 @@ def _decode(args: argparse.Namespace) -> None:
         condition_field=args.condition_field,
         max_rows=args.max_rows or None,
         group_by_episode=args.group_by_episode,
+        standardize=args.standardize,
+        shuffle=not args.unshuffled,
     )
     _say(section.lines)
     try:
-        _say(run_direction(ds, args.out, condition_field=args.condition_field).lines)
+        direction = run_direction(
+            ds, args.out, condition_field=args.condition_field, standardize=args.standardize
+        )
+        _say(direction.lines)
     except AnalysisError as exc:
         print(f"direction decoding skipped: {exc}")
 
@@ -171,6 +196,8 @@ def _csi(args: argparse.Namespace) -> None:
         orders=args.orders.split(",") if args.orders else None,
         k_removed=parse_k(args.k),
         keep_mean=not args.around_origin,
+        actions=args.actions,
+        send=args.send,
         progress=progress,
     )
     _say(section.lines)
@@ -194,9 +221,13 @@ def _report(args: argparse.Namespace) -> None:
         csi_pcs=args.csi_pcs,
         csi_on=args.csi_on,
         csi_k=parse_k(args.csi_k),
+        csi_actions=args.csi_actions,
+        csi_send=args.csi_send,
         skip=args.skip.split(",") if args.skip else (),
         max_rows=args.max_rows or None,
+        umap_rows=args.umap_rows,
         group_by_episode=args.group_by_episode,
+        muscle_signal=args.muscle_signal,
         log=lambda line: print(line, file=sys.stderr, flush=True),
     )
     _say(report.summary_lines())
@@ -223,6 +254,29 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("dataset", help="a rollout dataset (.h5) written by `record`")
         p.add_argument("--out", required=True, help="output directory")
 
+    def muscle_signal(p: argparse.ArgumentParser) -> None:
+        p.add_argument(
+            "--muscle-signal",
+            default="excitation",
+            choices=["excitation", "activation"],
+            help="excitation = ctrl, the reference's muscle_act (default); "
+            "activation = muscle_act, MuJoCo's activation state",
+        )
+
+    def csi_clipping(p: argparse.ArgumentParser, prefix: str = "") -> None:
+        p.add_argument(
+            f"--{prefix}actions",
+            default="clipped",
+            choices=["clipped", "raw"],
+            help="PCs of / projection of the actions clipped to [-1, 1] (reference) or raw",
+        )
+        p.add_argument(
+            f"--{prefix}send",
+            default="unclipped",
+            choices=["unclipped", "clipped"],
+            help="projected actions go to the env unclipped (reference) or clipped",
+        )
+
     def condition(p: argparse.ArgumentParser) -> None:
         p.add_argument(
             "--condition-field",
@@ -244,6 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("synergies", help="PCs for 85%% / 95%% explained variance (Table 3)")
     dataset(p)
     condition(p)
+    muscle_signal(p)
     p.set_defaults(run=_synergies)
 
     p = sub.add_parser("csi", help="control subspace inactivation in the simulator")
@@ -259,12 +314,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--around-origin", action="store_true", help="project through 0 (Eq. 2), not the mean"
     )
+    csi_clipping(p)
     recording(p)
     p.set_defaults(run=_csi)
 
     p = sub.add_parser("muscles", help="active muscles vs activation threshold")
     dataset(p)
-    p.add_argument("--field", default="muscle_act", help="activation field (or ctrl)")
+    p.add_argument(
+        "--field",
+        default="excitation",
+        help="excitation (= ctrl, the reference's; default), activation (= muscle_act) "
+        "or a field name",
+    )
     p.add_argument("--threshold", type=float, default=0.05, help="reported threshold")
     condition(p)
     p.set_defaults(run=_muscles)
@@ -275,12 +336,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frequency", type=float, help="control frequency (Hz; default from data)")
     p.set_defaults(run=_tangling)
 
+    p = sub.add_parser("umap", help="3D UMAP of each layer's activity (needs umap-learn)")
+    dataset(p)
+    p.add_argument("--layers", help="comma-separated per-step fields (default: all layers)")
+    p.add_argument("--max-rows", type=int, help="rows per layer (default 5000; 0: all)")
+    condition(p)
+    p.set_defaults(run=_umap)
+
     p = sub.add_parser("decode", help="per-layer decoding and direction from pose PCs")
     dataset(p)
     p.add_argument("--layers", help="comma-separated input fields (default: all layers)")
     p.add_argument("--targets", help="comma-separated per-episode targets (default: varying)")
     p.add_argument("--max-rows", type=int, default=20_000, help="row budget (0: all rows)")
     p.add_argument("--group-by-episode", action="store_true", help="hold out whole episodes")
+    p.add_argument(
+        "--standardize", action="store_true", help="standardise the logistic decoders' inputs"
+    )
+    p.add_argument(
+        "--unshuffled", action="store_true", help="unshuffled stratified folds for the condition"
+    )
     condition(p)
     p.set_defaults(run=_decode)
 
@@ -294,9 +368,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csi-pcs", action="append", help="dataset(s) for the CSI basis")
     p.add_argument("--csi-on", help="variant(s) CSI evaluates on")
     p.add_argument("--csi-k", help="CSI points, as csi --k")
+    csi_clipping(p, "csi-")
     p.add_argument("--skip", help="analyses to leave out, comma-separated")
     p.add_argument("--max-rows", type=int, default=20_000, help="decoders' row budget (0: all)")
+    p.add_argument("--umap-rows", type=int, help="UMAP rows per layer (default 5000; 0: all)")
     p.add_argument("--group-by-episode", action="store_true", help="decoders hold out episodes")
+    muscle_signal(p)
     p.set_defaults(run=_report)
     return parser
 

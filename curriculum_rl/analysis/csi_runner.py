@@ -10,6 +10,13 @@ Every point runs the same episodes: each variant ``j`` of ``on`` is re-seeded wi
 so points differ only by the projection (common random numbers), and removing nothing gives
 exactly the policy's own evaluation with that seed. Points with the same kept set (``k = 0``
 and ``k = M`` in both orders) are evaluated once.
+
+Clipping follows the reference (see :mod:`curriculum_rl.analysis.csi`): PCs of the clipped
+actions, the clipped action projected, the projection sent unclipped. Each point also counts the
+fraction of action entries it sent outside ``[-1, 1]`` (``CSIResult.beyond_bounds``); the env
+clips those (our hand envs map ``clip(a)`` through the sigmoid) where MyoSuite would have applied
+the sigmoid to ``a`` itself, so it says how much of the control signal can differ from the
+reference's protocol.
 """
 
 from __future__ import annotations
@@ -24,7 +31,9 @@ import numpy as np
 from curriculum_rl.analysis import figures
 from curriculum_rl.analysis.csi import (
     ORDERS,
+    ActionInput,
     CSIResult,
+    Send,
     SubspaceProjector,
     action_pca,
     csi_sweep,
@@ -73,7 +82,9 @@ class ProjectedEvaluation:
         self.seed = int(seed)
         self.metric = metric or ctx.plugin.primary_metric
         self._env: Any = None
-        self._cache: dict[tuple, np.ndarray] = {}
+        self._cache: dict[tuple, tuple[np.ndarray, float]] = {}
+        self.beyond_bounds: list[float] = []
+        """Per call, the fraction of action entries sent outside ``[-1, 1]``."""
 
     @property
     def env(self) -> Any:
@@ -85,9 +96,23 @@ class ProjectedEvaluation:
     def action_size(self) -> int:
         return int(self.env.action_size)
 
-    def stats(self, project: Callable[[np.ndarray], np.ndarray] | None) -> dict[str, np.ndarray]:
-        """All per-episode statistics of one point, variants concatenated in order."""
+    def stats(
+        self, project: Callable[[np.ndarray], np.ndarray] | None, counts: list[int] | None = None
+    ) -> dict[str, np.ndarray]:
+        """All per-episode statistics of one point, variants concatenated in order.
+
+        ``counts``, if given, accumulates ``[entries sent outside [-1, 1], entries sent]``.
+        """
         from curriculum_rl.train.evaluation import run_episodes
+
+        transform = project
+        if project is not None and counts is not None:
+
+            def transform(action: np.ndarray) -> np.ndarray:
+                out = project(action)
+                counts[0] += int((np.abs(out) > 1.0).sum())
+                counts[1] += int(out.size)
+                return out
 
         parts = []
         for j, (_, params) in enumerate(self.variants):
@@ -98,7 +123,7 @@ class ProjectedEvaluation:
                     self.ctx.actor,
                     self.episodes,
                     self.seed + j,
-                    action_transform=project,
+                    action_transform=transform,
                     exact=True,
                 )
             )
@@ -107,12 +132,18 @@ class ProjectedEvaluation:
     def __call__(self, project: Callable[[np.ndarray], np.ndarray] | None) -> np.ndarray:
         key = None
         if isinstance(project, SubspaceProjector):
-            key = (tuple(int(i) for i in np.sort(project.kept)), project.keep_mean)
-            if key in self._cache:
-                return self._cache[key]
-        values = self.stats(project)[self.metric]
-        if key is not None:
-            self._cache[key] = values
+            kept = tuple(int(i) for i in np.sort(project.kept))
+            key = (kept, project.keep_mean, project.clip_input, project.clip_output)
+        if key is None or key not in self._cache:
+            counts = [0, 0]
+            values = self.stats(project, counts)[self.metric]
+            result = (values, counts[0] / counts[1] if counts[1] else float("nan"))
+            if key is None:
+                self.beyond_bounds.append(result[1])
+                return values
+            self._cache[key] = result
+        values, beyond = self._cache[key]
+        self.beyond_bounds.append(beyond)
         return values
 
     def close(self) -> None:
@@ -132,6 +163,8 @@ def simulate_csi(
     orders: Sequence[str] = ORDERS,
     k_removed: Sequence[int] | None = None,
     keep_mean: bool = True,
+    actions: ActionInput = "clipped",
+    send: Send = "unclipped",
     metric: str | None = None,
     label: str = "",
     on_point: Callable[[str, int, float, float], None] | None = None,
@@ -148,6 +181,9 @@ def simulate_csi(
         orders: ``best_to_worst`` and/or ``worst_to_best``.
         k_removed: the sweep's points (default ``0..M``).
         keep_mean: project around the PCA mean (reference) or the origin (Equation 2).
+        actions: project the clipped action (``"clipped"``, reference; fit ``pca`` on clipped
+            actions too, as :func:`action_pca` does by default) or the raw mean (``"raw"``).
+        send: the projection goes to the env ``"unclipped"`` (reference) or ``"clipped"``.
         metric: per-episode statistic (default: the task's primary metric).
         label: stored on the results.
         on_point: progress callback ``(order, k, mean, sem)``.
@@ -166,15 +202,19 @@ def simulate_csi(
         results = {}
         for order in orders:
             report = None if on_point is None else (lambda k, m, s, o=order: on_point(o, k, m, s))
+            start = len(evaluation.beyond_bounds)
             results[order] = csi_sweep(
                 pca,
                 evaluation,
                 order=order,
                 k_removed=k_removed,
                 keep_mean=keep_mean,
+                actions=actions,
+                send=send,
                 label=label or order.replace("_", " "),
                 on_point=report,
             )
+            results[order].beyond_bounds = np.array(evaluation.beyond_bounds[start:])
         return results
     finally:
         evaluation.close()
@@ -192,6 +232,8 @@ def run_csi(
     orders: Sequence[str] | None = None,
     k_removed: Sequence[int] | None = None,
     keep_mean: bool = True,
+    actions: ActionInput = "clipped",
+    send: Send = "unclipped",
     progress: Any = None,
 ) -> Section:
     """Figure 4B: the policy's solved fraction with actions confined to kept action PCs.
@@ -214,7 +256,7 @@ def run_csi(
             )
         on = [p["variant"] for p in parts]
     names = _variants(on)
-    pca = action_pca(sources[0] if len(sources) == 1 else sources)
+    pca = action_pca(sources[0] if len(sources) == 1 else sources, actions=actions)
     label = ",".join(Path(ds.path).stem for ds in sources)
     results = simulate_csi(
         ctx,
@@ -226,13 +268,21 @@ def run_csi(
         orders=list(orders or ORDERS),
         k_removed=k_removed,
         keep_mean=keep_mean,
+        actions=actions,
+        send=send,
         on_point=progress,
     )
     dims = dimensionality(pca)
     markers = {f">{t:.0%} EV": n for t, n in zip(dims.thresholds, dims.counts, strict=True)}
     csv, js, png = output_files(out, "csi", ".csv", ".json", ".png")
     write_csv(csv, [row for r in results.values() for row in r.rows()])
-    meta = {"pcs": label, "on": names, "episodes_per_variant": episodes}
+    meta = {
+        "pcs": label,
+        "on": names,
+        "episodes_per_variant": episodes,
+        "actions": actions,
+        "send": send,
+    }
     write_json(js, {**meta, "results": results})
     metric = ctx.plugin.primary_metric
     figures.plot_csi(results, markers=markers, title=f"CSI on {','.join(names)}", path=png)
@@ -241,20 +291,31 @@ def run_csi(
         "pcs": label,
         "on": names,
         "episodes_per_point": episodes * len(names),
+        "actions": actions,
+        "send": send,
         "ev_markers": markers,
         "orders": {
             order: [
-                {"n_kept": int(n), "mean": float(m), "sem": float(s)}
-                for n, m, s in zip(r.n_kept, r.mean, r.sem, strict=True)
+                {"n_kept": int(n), "mean": float(m), "sem": float(s), "beyond_bounds": float(b)}
+                for n, m, s, b in zip(r.n_kept, r.mean, r.sem, r.beyond_bounds, strict=True)
             ]
             for order, r in results.items()
         },
     }
-    lines = [f"CSI ({metric}, {numbers['episodes_per_point']} episodes per point; PCs of {label}):"]
+    lines = [
+        f"CSI ({metric}, {numbers['episodes_per_point']} episodes per point; PCs of {label}, "
+        f"{actions} actions, sent {send}):"
+    ]
     for order, r in results.items():
         pts = "  ".join(
             f"{int(n)}:{m:.3f}±{np.nan_to_num(s):.3f}"
             for n, m, s in sorted(zip(r.n_kept, r.mean, r.sem, strict=True))
         )
         lines.append(f"  {order:<14} (kept PCs: mean±SEM) {pts}")
+    beyond = np.concatenate([r.beyond_bounds for r in results.values()])
+    if beyond.size and np.isfinite(beyond).any():
+        lines.append(
+            f"  action entries sent outside [-1, 1]: up to {np.nanmax(beyond):.1%} per point "
+            "(the env clips them)"
+        )
     return Section("csi", numbers, [csv, js, png], lines)

@@ -8,7 +8,8 @@ Per-layer decoding (reference protocol, one row per time step):
   fold; a fold's score is their mean (= sklearn's ``uniform_average``, what the reference's
   ``cross_val_score`` reported), and the result is mean +- std (``ddof=0``) over folds.
 - the condition (e.g. rotation direction): ``LogisticRegression(max_iter=10000)`` with
-  ``StratifiedKFold(5)``, unshuffled as in the reference, accuracy per fold.
+  ``StratifiedKFold(5, shuffle=True, random_state=42)`` as in the reference, accuracy per fold
+  (``shuffle=False``: unshuffled stratified folds, the default before).
 
 Rows from the same episode are strongly correlated, so shuffled per-step folds put steps of every
 episode in both the training and the test folds: any per-episode constant visible in a layer then
@@ -16,15 +17,19 @@ episode in both the training and the test folds: any per-episode constant visibl
 That is the reference protocol and our default; ``group_by_episode=True`` holds out whole
 episodes instead (folds of shuffled episodes), the stricter test of generalisation.
 
-Scaling: least squares R^2 does not depend on the inputs' scale, so regressions use raw inputs.
-L-BFGS logistic regression converges slowly on unscaled activations, so by default the inputs are
-standardised inside each training fold (``StandardScaler`` in the pipeline, no leakage);
-``standardize=False`` reproduces the reference exactly (it also changes what the L2 penalty
-weighs, which can matter for barely separable classes).
+Inputs, as the reference used them: the recorded layers as they are (observation before
+normalisation, LSTM states, hidden layers) and the action clipped to ``[-1, 1]`` (sb3's
+``predict`` output, see :mod:`curriculum_rl.analysis.signals`; ``clip_action=False`` for the raw
+mean), unscaled. Least squares R^2 does not depend on the inputs' scale; the logistic decoder's
+L2 penalty does, and L-BFGS converges more slowly on unscaled activations. ``standardize=True``
+(the default before) standardises the inputs inside each training fold instead
+(``StandardScaler`` in the pipeline, no leakage).
 
 Cost on a 1,000 x 200-step dataset (this 2-core VM): the regressions for 7 layers take ~20 s
-(all continuous targets share one least-squares solve per fold); the per-step logistic decoder
-takes ~10 s per fold per layer (~6 min in all), so ``max_rows`` is worth setting for quick looks.
+(all continuous targets share one least-squares solve per fold). The per-step logistic decoder
+dominates: at 20,000 rows (the CLI's ``max_rows``) ~100 s per 256-wide layer with three
+conditions (the step-01 policy on ``02_speed_30_rp``; ~90 s standardised), ~1 s with two well
+separated ones; its cost grows with the rows, so ``max_rows`` bounds it.
 
 Direction decoding from pose PCs lives in :mod:`curriculum_rl.analysis.direction`.
 """
@@ -40,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from curriculum_rl.analysis.dataset import EpisodeSelection, RolloutDataset, write_csv, write_json
+from curriculum_rl.analysis.signals import read_layer
 from curriculum_rl.analysis.synergies import Quantity, quantity_available, read_quantity
 
 DEFAULT_LAYERS = ("observation", "lstm_h", "lstm_c", "lstm_out", "layer_1", "layer_2", "action")
@@ -214,16 +220,19 @@ def logistic_decoding(
     labels: np.ndarray,
     *,
     n_splits: int = N_SPLITS,
-    shuffle: bool = False,
-    random_state: int | None = None,
+    shuffle: bool = True,
+    random_state: int | None = RANDOM_STATE,
     stratified: bool = True,
-    standardize: bool = True,
+    standardize: bool = False,
     max_iter: int = 10_000,
     groups: np.ndarray | None = None,
 ) -> Score:
     """Accuracy of ``LogisticRegression`` on ``x [rows, d]`` for ``labels [rows]``.
 
-    ``groups`` switches to folds holding out whole groups (shuffled with ``random_state``).
+    Defaults are the reference's: ``StratifiedKFold(n_splits, shuffle=True, random_state=42)``
+    on unscaled inputs. ``shuffle=False`` gives unshuffled folds, ``stratified=False`` plain
+    ``KFold``, ``standardize=True`` a ``StandardScaler`` fitted in each training fold, and
+    ``groups`` folds holding out whole groups (shuffled with ``random_state``).
     """
     from sklearn.model_selection import KFold, StratifiedKFold
 
@@ -291,8 +300,10 @@ def decode_layers(
     seed: int = 0,
     n_splits: int = N_SPLITS,
     random_state: int | None = RANDOM_STATE,
-    standardize: bool = True,
+    standardize: bool = False,
+    shuffle: bool = True,
     group_by_episode: bool = False,
+    clip_action: bool = True,
 ) -> DecodingTable:
     """Decode every target from every layer (absent layers/targets are skipped).
 
@@ -306,9 +317,12 @@ def decode_layers(
         episodes: restrict to these episodes.
         max_rows: use a random subset of this many rows (same rows for every pair) to bound time.
         seed: for that subset.
-        n_splits, random_state: the regressions' folds.
-        standardize: standardise inputs of the logistic decoder.
+        n_splits, random_state: the folds (regressions and the logistic decoder).
+        standardize: standardise the logistic decoder's inputs (default: raw, as the reference).
+        shuffle: the logistic decoder's stratified folds are shuffled (reference); ``False``
+            keeps them in row order.
         group_by_episode: hold out whole episodes instead of shuffled steps (see module doc).
+        clip_action: read the ``action`` layer clipped to ``[-1, 1]`` (reference).
     """
     idx = ds.episode_indices(episodes)
     n = int(ds.episode_lengths[idx].sum())
@@ -336,7 +350,7 @@ def decode_layers(
     for layer in layers:
         if layer not in ds.step_fields:
             continue
-        x = ds.field(layer, idx)[rows]
+        x = read_layer(ds, layer, idx, clip=clip_action)[rows]
         table.scores[layer] = {}
         if stacked is not None:
             joint = linear_decoding(
@@ -350,6 +364,7 @@ def decode_layers(
                 x,
                 labels,
                 n_splits=n_splits,
+                shuffle=shuffle,
                 standardize=standardize,
                 groups=groups,
                 random_state=random_state,

@@ -3,8 +3,9 @@
 PCA of the joint positions over all selected episodes; for each group of PCs (default 0-2, 5-7,
 12-14, 20-22: the reference's ranges ``(0, 3), (5, 8), (12, 15), (20, 23)`` as half-open slices),
 one sample per episode is its ``T x 3`` score trajectory flattened time-major and zero-padded to
-the longest episode; ``LogisticRegression`` with ``KFold(5, shuffle=True, random_state=42)``; mean
-accuracy over folds.
+the longest episode; ``LogisticRegression(max_iter=10000)`` on these unscaled features with
+``KFold(5, shuffle=True, random_state=42)``, as the reference; mean accuracy over folds
+(``standardize=True``: standardised in each training fold, the default before).
 """
 
 from __future__ import annotations
@@ -78,7 +79,7 @@ def direction_decoding(
     pad_to: int | None = None,
     n_splits: int = N_SPLITS,
     random_state: int | None = RANDOM_STATE,
-    standardize: bool = True,
+    standardize: bool = False,
     max_iter: int = 10_000,
 ) -> DirectionDecoding:
     """Decode the per-episode condition from flattened trajectories of groups of pose PCs."""

@@ -16,6 +16,7 @@ import numpy as np
 from curriculum_rl.analysis.csi import CSIResult
 from curriculum_rl.analysis.decoding import DecodingTable
 from curriculum_rl.analysis.direction import DirectionDecoding
+from curriculum_rl.analysis.embedding import UMAPResult
 from curriculum_rl.analysis.muscles import ActiveMuscles
 from curriculum_rl.analysis.synergies import Dimensionality, PCAResult, SynergyTable
 from curriculum_rl.analysis.tangling import TanglingResult
@@ -279,3 +280,42 @@ def plot_decoding(
         raise ValueError(f"kind must be 'bars' or 'heatmap', not {kind!r}")
     ax.set_title(title)
     return save(fig, path)
+
+
+def plot_umap(
+    result: UMAPResult, *, title: str = "", path: PathLike = None, dpi: int = 80
+) -> Figure:
+    """3D UMAP embedding per layer (Figure 6A): top row coloured by condition, bottom row by
+    phase (a cyclic map for target angles). The silhouette of the conditions is in each title."""
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    layers = list(result.layers)
+    n = max(1, len(layers))
+    fig = Figure(figsize=(2.9 * n, 6.0), layout="constrained")
+    names = sorted(set(result.condition.tolist()))
+    colour_of = {c: f"C{i % 10}" for i, c in enumerate(names)}
+    cmap = "hsv" if result.cyclic_phase else "viridis"
+    phase_art = None
+    for j, layer in enumerate(layers):
+        emb = result.layers[layer]
+        x, y, z = emb.embedding.T
+        top = fig.add_subplot(2, n, j + 1, projection="3d")
+        for c in names:
+            sel = result.condition == c
+            top.scatter(x[sel], y[sel], z[sel], s=0.5, alpha=0.6, color=colour_of[c], label=c)
+        sil = "" if np.isnan(emb.silhouette) else f"\nsilhouette {emb.silhouette:.2f}"
+        top.set_title(f"{layer}{sil}", fontsize=9)
+        bottom = fig.add_subplot(2, n, n + j + 1, projection="3d")
+        phase_art = bottom.scatter(x, y, z, s=0.5, alpha=0.6, c=result.phase, cmap=cmap)
+        for ax in (top, bottom):
+            ax.set_xticklabels([])
+            ax.set_yticklabels([])
+            ax.set_zticklabels([])
+    if names and names != [""]:
+        handles = [Line2D([], [], ls="", marker="o", color=colour_of[c], label=c) for c in names]
+        fig.legend(handles=handles, loc="outside upper right", frameon=False, fontsize=8)
+    if phase_art is not None:
+        fig.colorbar(phase_art, ax=fig.axes[-1], label=result.phase_label, shrink=0.6)
+    fig.suptitle(title or f"UMAP of {result.episodes.size} steps", fontsize=10)
+    return save(fig, path, dpi=dpi)

@@ -5,11 +5,12 @@ the mean over time steps of the number of active muscles (with its standard devi
 The paper reports the value at a 5% threshold (about 6 of 39 muscles for hand pose, over 17 for
 Baoding). Thresholds are absolute activation values, so activations are expected in [0, 1].
 
-Which signal: the reference's ``muscle_act`` was ``env.last_ctrl``, the control after the muscle
-mapping (what our recorder calls ``ctrl``), not MuJoCo's activation state ``data.act``. Both lie in
-[0, 1]; ``data.act`` follows ``ctrl`` through the activation dynamics (tau_act 10 ms, tau_deact
-40 ms), so it is smoother and its counts differ a little. The default reads ``muscle_act``; pass
-``field_name="ctrl"`` to follow the reference exactly if the two differ in your recording.
+Which signal: the reference's ``muscle_act`` was ``env.last_ctrl``, the excitation after the
+sigmoid muscle mapping, which our recorder calls ``ctrl``; that is the default. Our ``muscle_act``
+is MuJoCo's activation state ``data.act`` (the default before), which follows ``ctrl`` through the
+activation dynamics (tau_act 10 ms, tau_deact 40 ms), so it is smoother and its counts differ
+(the step-01 hold policy: 12.0 vs 13.6 muscles above 5%). Both lie in [0, 1]; pass
+``field_name="muscle_act"`` (or ``"activation"``) for the activation state.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from curriculum_rl.analysis.dataset import EpisodeSelection, RolloutDataset, write_csv, write_json
+from curriculum_rl.analysis.signals import MUSCLE_SIGNALS, muscle_field
 
 REPORT_THRESHOLD = 0.05
 
@@ -113,16 +115,17 @@ def active_muscles_curve(
 
 def active_muscles(
     ds: RolloutDataset,
-    field_name: str = "muscle_act",
+    field_name: str = MUSCLE_SIGNALS["excitation"],
     *,
     episodes: EpisodeSelection = None,
     thresholds: Sequence[float] | np.ndarray | None = None,
     report_threshold: float = REPORT_THRESHOLD,
     label: str = "",
 ) -> ActiveMuscles:
-    """:func:`active_muscles_curve` of a dataset's activation field over the selected episodes."""
+    """:func:`active_muscles_curve` of a dataset's muscle field over the selected episodes
+    (``ctrl`` by default; a signal name, ``"excitation"`` or ``"activation"``, also works)."""
     return active_muscles_curve(
-        ds.field(field_name, episodes),
+        ds.field(muscle_field(field_name), episodes),
         thresholds,
         report_threshold=report_threshold,
         label=label or str(ds.attrs.get("task", "")),

@@ -21,11 +21,18 @@ import numpy as np
 from curriculum_rl.analysis import figures
 from curriculum_rl.analysis.reader import RolloutDataset
 from curriculum_rl.analysis.results import write_csv, write_json
+from curriculum_rl.analysis.signals import (
+    DEFAULT_MUSCLE_SIGNAL,
+    MUSCLE_SIGNALS,
+    clipped_action,
+    has_muscles,
+    muscle_field,
+)
 
 SYNERGY_QUANTITIES = {
     "position": "qpos",
     "velocity": "qvel",
-    "muscle_activation": "muscle_act",
+    "muscle_activation": "ctrl",
     "action": "action",
 }
 DEFAULT_MAX_ROWS = 20_000
@@ -52,10 +59,16 @@ class Section:
     files: list[Path] = field(default_factory=list)
     lines: list[str] = field(default_factory=list)
     skipped: str | None = None
+    seconds: float | None = None
 
     def to_dict(self, relative_to: Path | None = None) -> dict[str, Any]:
         files = [str(p.relative_to(relative_to) if relative_to else p) for p in self.files]
-        return {"numbers": self.numbers, "files": files, "skipped": self.skipped}
+        return {
+            "numbers": self.numbers,
+            "files": files,
+            "skipped": self.skipped,
+            "seconds": self.seconds,
+        }
 
 
 def missing_field_message(ds: RolloutDataset, name: str) -> str:
@@ -125,16 +138,28 @@ def run_synergies(
     quantities: Mapping[str, Any] | None = None,
     condition_field: str | None = None,
     max_components: int | None = 30,
+    muscle_signal: str = DEFAULT_MUSCLE_SIGNAL,
 ) -> Section:
     """Table 3: PCs for >85% / >95% explained variance of positions, velocities, muscle
-    activations (and the policy's actions), per condition and overall."""
+    activations (and the policy's actions, clipped to [-1, 1]), per condition and overall.
+
+    ``muscle_signal``: ``"excitation"`` (``ctrl``, the reference's ``muscle_act``) or
+    ``"activation"`` (``muscle_act``, MuJoCo's activation state), for the default quantities.
+    """
     from curriculum_rl.analysis.synergies import quantity_available, synergy_table
 
     out = Path(out)
-    quantities = dict(SYNERGY_QUANTITIES if quantities is None else quantities)
+    if quantities is None:
+        muscles = muscle_field(muscle_signal) if has_muscles(ds) else MUSCLE_SIGNALS["activation"]
+        quantities = {**SYNERGY_QUANTITIES, "muscle_activation": muscles}
+        if "action" in ds.step_fields:
+            quantities["action"] = clipped_action
+    quantities = dict(quantities)
     missing = [q for q, src in quantities.items() if not quantity_available(ds, src)]
     if not any(quantity_available(ds, quantities[q]) for q in quantities if q != "action"):
-        raise AnalysisError(missing_field_message(ds, "qpos, qvel or muscle_act"))
+        names = [str(quantities[q]) for q in quantities if q != "action"]
+        wanted = ", ".join(names[:-1]) + " or " * (len(names) > 1) + names[-1]
+        raise AnalysisError(missing_field_message(ds, wanted))
     group = class_field(ds, condition_field)
     table = synergy_table(ds, quantities, condition_field=group)
     csv, js, png = output_files(out, "synergies", ".csv", ".json", ".png")
@@ -163,14 +188,21 @@ def run_muscles(
     ds: RolloutDataset,
     out: str | os.PathLike,
     *,
-    field_name: str = "muscle_act",
+    field_name: str = DEFAULT_MUSCLE_SIGNAL,
     report_threshold: float = 0.05,
     condition_field: str | None = None,
 ) -> Section:
-    """Figure 4C: mean number of active muscles vs the activation threshold."""
+    """Figure 4C: mean number of active muscles vs the activation threshold.
+
+    ``field_name``: a field, or a muscle signal (``"excitation"`` = ``ctrl``, the reference's;
+    ``"activation"`` = ``muscle_act``).
+    """
     from curriculum_rl.analysis.muscles import active_muscles
 
     out = Path(out)
+    if field_name in MUSCLE_SIGNALS and not has_muscles(ds):
+        raise AnalysisError(missing_field_message(ds, MUSCLE_SIGNALS["activation"]))
+    field_name = muscle_field(field_name)
     require_field(ds, field_name)
     task = str(ds.attrs.get("task", "")) or "all"
     curves = {task: active_muscles(ds, field_name, report_threshold=report_threshold, label=task)}
@@ -237,6 +269,49 @@ def run_tangling(
     return Section("tangling", numbers, [csv, per_ep, js, png], lines)
 
 
+def run_umap(
+    ds: RolloutDataset,
+    out: str | os.PathLike,
+    *,
+    layers: Sequence[str] | None = None,
+    condition_field: str | None = None,
+    max_rows: int | None = None,
+    seed: int = 0,
+) -> Section:
+    """Figure 6A: 3D UMAP of each layer's first 25 PCs (steps > 13), coloured by condition and
+    phase; skipped, with the install hint, when umap-learn is absent."""
+    from curriculum_rl.analysis import embedding
+
+    out = Path(out)
+    try:
+        embedding.require_umap()
+    except embedding.UMAPMissing as exc:
+        raise AnalysisError(str(exc)) from None
+    wanted = [k for k in (layers or embedding.DEFAULT_LAYERS) if k in ds.step_fields]
+    if not wanted:
+        names = ", ".join(layers or embedding.DEFAULT_LAYERS)
+        raise AnalysisError(missing_field_message(ds, f"any of the layers {names}"))
+    group = class_field(ds, condition_field) or (
+        "condition" if "condition" in ds.episode_fields else None
+    )
+    rows = embedding.MAX_ROWS if max_rows is None else (max_rows or None)
+    result = embedding.embed_layers(ds, wanted, condition_field=group, max_rows=rows, seed=seed)
+    npz, js, png = output_files(out, "umap", ".npz", ".json", ".png")
+    result.write(npz)
+    result.write_json(js)
+    figures.plot_umap(result, path=png)
+    numbers = result.to_dict()
+    lines = [
+        f"UMAP (PCA {result.params['n_pca']} -> 3D, steps > {result.params['after_step']}; "
+        f"{numbers['rows']} steps of {numbers['n_episodes']} episodes; colour: {group or '-'}, "
+        f"{result.phase_label}):"
+    ]
+    for k, v in result.layers.items():
+        sil = "" if np.isnan(v.silhouette) else f", silhouette of {group} {v.silhouette:.3f}"
+        lines.append(f"  {k:<12} PCA EV {v.pca_explained:.3f}{sil} ({v.seconds:.0f} s)")
+    return Section("umap", numbers, [npz, js, png], lines)
+
+
 def decoding_targets(ds: RolloutDataset) -> list[str]:
     """Per-episode decoding targets: the paper's (masses, sizes, frictions, radii) where
     present, then every other numeric scalar task parameter that varies."""
@@ -251,7 +326,8 @@ def decoding_targets(ds: RolloutDataset) -> list[str]:
         if name not in ds.episode_fields or name in ("condition", "condition_index"):
             continue
         values = ds.episode_field(name)
-        if values.dtype.kind in "iuf" and values.ndim == 1 and np.ptp(values) > 0:
+        numeric = values.dtype.kind in "iuf" and values.ndim == 1
+        if numeric and np.isfinite(values).all() and np.ptp(values) > 0:
             targets.append(name)
     return targets
 
@@ -266,9 +342,12 @@ def run_decoding(
     max_rows: int | None = DEFAULT_MAX_ROWS,
     group_by_episode: bool = False,
     seed: int = 0,
+    standardize: bool = False,
+    shuffle: bool = True,
 ) -> Section:
     """Figure 6C: linear decoding (R^2) of task parameters and joint states, and logistic
-    decoding (accuracy) of the condition, from every layer."""
+    decoding (accuracy) of the condition, from every layer (reference protocol; see
+    :func:`~curriculum_rl.analysis.decoding.decode_layers` for ``standardize`` and ``shuffle``)."""
     from curriculum_rl.analysis.decoding import DEFAULT_LAYERS, decode_layers
 
     out = Path(out)
@@ -289,6 +368,8 @@ def run_decoding(
         max_rows=max_rows,
         seed=seed,
         group_by_episode=group_by_episode,
+        standardize=standardize,
+        shuffle=shuffle,
     )
     if not table.targets:
         raise AnalysisError(
@@ -302,6 +383,8 @@ def run_decoding(
     numbers = {
         "max_rows": max_rows,
         "group_by_episode": group_by_episode,
+        "standardize": standardize,
+        "shuffled_class_folds": shuffle,
         "scores": {
             layer: {t: {"metric": s.metric, "mean": s.mean, "std": s.std} for t, s in bt.items()}
             for layer, bt in table.scores.items()
@@ -322,6 +405,7 @@ def run_direction(
     condition_field: str | None = None,
     position: str = "qpos",
     pc_groups: Sequence[tuple[int, int]] | None = None,
+    standardize: bool = False,
 ) -> Section:
     """Figure 4D: decoding the condition (rotation direction) from groups of pose PCs."""
     from curriculum_rl.analysis.direction import DEFAULT_PC_GROUPS, direction_decoding
@@ -337,7 +421,9 @@ def run_direction(
     dims = int(np.prod(ds.shape(position)))
     if pc_groups is None:
         pc_groups = [g for g in DEFAULT_PC_GROUPS if g[1] <= dims] or [(0, min(3, dims))]
-    result = direction_decoding(ds, position=position, condition_field=group, pc_groups=pc_groups)
+    result = direction_decoding(
+        ds, position=position, condition_field=group, pc_groups=pc_groups, standardize=standardize
+    )
     csv, js, png = output_files(out, "direction", ".csv", ".json", ".png")
     result.write_csv(csv)
     result.write_json(js)

@@ -20,8 +20,16 @@ and :func:`velocity_from` offers a correctly scaled finite difference of positio
 step where MuJoCo's ``qvel`` is instantaneous, so counts can differ slightly).
 
 Muscle activations: the reference's ``muscle_act`` (Figure 3B, "muscle synergies") was
-``env.last_ctrl``, the control after the muscle mapping (our ``ctrl``); pass ``{"muscle_activation":
-"ctrl"}`` if the recording's ``muscle_act`` is MuJoCo's activation state instead.
+``env.last_ctrl``, the excitation after the sigmoid muscle mapping, which our recorder calls
+``ctrl``; that is the default (``muscle_signal="excitation"``). ``muscle_signal="activation"``
+reads our ``muscle_act``, MuJoCo's activation state (the default before; see
+:mod:`curriculum_rl.analysis.signals`).
+
+Cross-task explained variance (Figure 5A/B, :func:`explained_variance_by`): the variance of one
+task's data explained by another task's PCs is measured about the *other* task's PCA mean, as the
+reference did (``about="other"``), so the reconstruction by no component explains nothing
+(``EV(0) = 0``);
+``about="own"`` divides by the data's variance about its own mean (the default before).
 
 The paper's Table 3 caption says it was computed on Baoding-LV while the STAR Methods ("For the
 Baoding-SV dataset, we also analyzed ... the same direction (Table 3)") say Baoding-SV; the code
@@ -39,6 +47,7 @@ from typing import Any
 import numpy as np
 
 from curriculum_rl.analysis.dataset import EpisodeSelection, RolloutDataset, write_csv, write_json
+from curriculum_rl.analysis.signals import DEFAULT_MUSCLE_SIGNAL, muscle_field
 
 DEFAULT_THRESHOLDS = (0.85, 0.95)
 TIE_ATOL = 1e-9
@@ -51,8 +60,9 @@ Quantity = (
 DEFAULT_QUANTITIES: dict[str, Quantity] = {
     "position": "qpos",
     "velocity": "qvel",
-    "muscle_activation": "muscle_act",
+    "muscle_activation": "ctrl",
 }
+EV_ABOUT = ("other", "own")
 
 
 @dataclass(frozen=True)
@@ -195,18 +205,22 @@ def dimensionality(
     )
 
 
-def explained_variance_by(pca: PCAResult, x: np.ndarray) -> np.ndarray:
+def explained_variance_by(pca: PCAResult, x: np.ndarray, *, about: str = "other") -> np.ndarray:
     """Variance of ``x`` explained by the first ``n`` components of another PCA, for every ``n``.
 
-    ``EV(n) = 1 - sum ||x - x_hat_n||^2 / sum ||x - mean(x)||^2`` with
-    ``x_hat_n = ((x - mu) C_n^T) C_n + mu`` and ``mu``, ``C`` the other PCA's mean and components
-    (Figure 5's cross-task reconstruction). Returns ``[n_components + 1]``, starting at ``n = 0``.
+    ``EV(n) = 1 - sum ||x - x_hat_n||^2 / sum ||x - c||^2`` with
+    ``x_hat_n = ((x - mu) C_n^T) C_n + mu``, ``mu`` and ``C`` the other PCA's mean and components
+    (Figure 5's cross-task reconstruction), and ``c = mu`` (``about="other"``, the reference) or
+    ``c = mean(x)`` (``about="own"``). Returns ``[n_components + 1]``, starting at ``n = 0``.
     """
+    if about not in EV_ABOUT:
+        raise ValueError(f"about must be one of {EV_ABOUT}, not {about!r}")
     x = np.asarray(x, dtype=np.float64)
     centred = x - pca.mean
     z2 = ((centred @ pca.components.T) ** 2).sum(axis=0)
     sse = (centred**2).sum() - np.concatenate([[0.0], np.cumsum(z2)])
-    total = ((x - x.mean(axis=0)) ** 2).sum()
+    centre = pca.mean if about == "other" else x.mean(axis=0)
+    total = ((x - centre) ** 2).sum()
     return 1.0 - np.clip(sse, 0.0, None) / total
 
 
@@ -310,19 +324,24 @@ def synergy_table(
     thresholds: Sequence[float] = DEFAULT_THRESHOLDS,
     strict: bool = True,
     overall: str = "all",
+    muscle_signal: str = DEFAULT_MUSCLE_SIGNAL,
 ) -> SynergyTable:
     """Dimensionality of each quantity, per condition and over all selected episodes.
 
     Args:
         ds: the rollout dataset.
         quantities: ``{label: Quantity}``; default position ``qpos``, velocity ``qvel``, muscle
-            activation ``muscle_act``. Missing fields are skipped.
+            activation ``ctrl`` (see ``muscle_signal``). Missing fields are skipped.
         condition_field: per-episode field to group by; ``None`` (or absent) for overall only.
         episodes: restrict to these episodes first.
         thresholds, strict: see :func:`dimensionality`.
         overall: the name of the all-episodes group (the paper's "Both").
+        muscle_signal: with the default quantities, ``"excitation"`` (``ctrl``, the reference's
+            ``muscle_act``) or ``"activation"`` (``muscle_act``, MuJoCo's activation state).
     """
-    quantities = dict(DEFAULT_QUANTITIES if quantities is None else quantities)
+    if quantities is None:
+        quantities = {**DEFAULT_QUANTITIES, "muscle_activation": muscle_field(muscle_signal)}
+    quantities = dict(quantities)
     idx = ds.episode_indices(episodes)
     groups: dict[str, np.ndarray] = {}
     if condition_field is not None and condition_field in ds.episode_fields:

@@ -14,7 +14,8 @@ episodes, project each episode on the first 8 components, compute Q(t) per episo
 ``t`` (the per-episode value of Figure 6B), then over episodes. The reference fit PCA(25) and kept
 the first 8, which is the same subspace as fitting 8. Equation 4 as written pools all ``M x N``
 time steps; with equal episode lengths the two agree, otherwise both are reported
-(``mean`` = mean of episode means, ``pooled_mean`` = Equation 4).
+(``mean`` = mean of episode means, ``pooled_mean`` = Equation 4). The ``action`` layer is read
+clipped to ``[-1, 1]``, as the reference recorded it (``clip_action=False``: the raw mean).
 
 Cost: one ``T x T`` block per episode (200 x 200 is trivial); longer trajectories are processed in
 row blocks so at most ``block_elems`` pairwise entries exist at once (``scipy``'s ``cdist``,
@@ -33,6 +34,7 @@ import numpy as np
 from scipy.spatial.distance import cdist
 
 from curriculum_rl.analysis.dataset import EpisodeSelection, RolloutDataset, write_csv, write_json
+from curriculum_rl.analysis.signals import read_layer
 from curriculum_rl.analysis.synergies import PCAResult, fit_pca
 
 EPS = 1e-10
@@ -125,6 +127,7 @@ def layer_tangling(
     frequency: float = FREQUENCY,
     eps: float = EPS,
     pca: PCAResult | None = None,
+    clip_action: bool = True,
 ) -> TanglingResult:
     """Tangling of one per-step field, projected on its first ``n_components`` PCs.
 
@@ -136,9 +139,10 @@ def layer_tangling(
         frequency: control frequency in Hz, the derivative's time unit.
         eps: the denominator's regulariser.
         pca: a PCA fitted elsewhere (e.g. on another selection) to project with instead.
+        clip_action: read the ``action`` layer clipped to ``[-1, 1]`` (reference).
     """
     idx = ds.episode_indices(episodes)
-    data = ds.field(layer, idx)
+    data = read_layer(ds, layer, idx, clip=clip_action)
     data = data.reshape(data.shape[0], -1)
     if pca is None:
         pca = fit_pca(data)
@@ -159,11 +163,18 @@ def tangling_by_layer(
     n_components: int = N_COMPONENTS,
     frequency: float = FREQUENCY,
     eps: float = EPS,
+    clip_action: bool = True,
 ) -> dict[str, TanglingResult]:
     """:func:`layer_tangling` for each layer present in the dataset (absent ones are skipped)."""
     return {
         layer: layer_tangling(
-            ds, layer, episodes=episodes, n_components=n_components, frequency=frequency, eps=eps
+            ds,
+            layer,
+            episodes=episodes,
+            n_components=n_components,
+            frequency=frequency,
+            eps=eps,
+            clip_action=clip_action,
         )
         for layer in layers
         if layer in ds.step_fields

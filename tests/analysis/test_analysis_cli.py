@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -14,6 +15,16 @@ from curriculum_rl.analysis.dataset import RolloutDataset, RolloutWriter
 from curriculum_rl.analysis.pipeline import AnalysisError, run_synergies
 
 PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def _have_umap() -> bool:
+    try:
+        return importlib.util.find_spec("umap") is not None
+    except ValueError:  # sys.modules["umap"] is None: imports of it are blocked
+        return False
+
+
+HAVE_UMAP = _have_umap()
 
 
 def _is_png(path) -> bool:
@@ -46,13 +57,19 @@ def test_report_records_analyses_and_indexes_everything(tiny_checkpoint, tmp_pat
     index = json.loads((out / "report.json").read_text())
     assert index["task"] == "pointmass" and index["episodes"] == 12
     ran = {"synergies", "tangling", "decoding", "direction", "csi"}
-    assert {k for k, v in index["analyses"].items() if not v["skipped"]} == ran
+    with_umap = ran | {"umap"} if HAVE_UMAP else ran
+    assert {k for k, v in index["analyses"].items() if not v["skipped"]} == with_umap
     assert "has no muscle_act" in index["analyses"]["muscles"]["skipped"]
+    if not HAVE_UMAP:
+        assert "umap-learn is not installed" in index["analyses"]["umap"]["skipped"]
     for name in ran:
         for suffix in (".csv", ".json", ".png"):
             assert (out / name / f"{name}{suffix}").is_file(), (name, suffix)
+    for name in with_umap:
         assert _is_png(out / name / f"{name}.png")
-    assert sorted(index["figures"]) == sorted(f"{n}/{n}.png" for n in ran)
+    assert sorted(index["figures"]) == sorted(f"{n}/{n}.png" for n in with_umap)
+    assert all(v["seconds"] >= 0 for v in index["analyses"].values())
+    assert index["wall_time_s"] >= index["recording_s"] > 0 and "cores" in index["machine"]
     csi = index["analyses"]["csi"]["numbers"]
     assert csi["episodes_per_point"] == 4 and set(csi["orders"]) == {
         "best_to_worst",

@@ -19,8 +19,11 @@ M = 6
 
 @pytest.fixture
 def actions():
+    """Correlated actions inside the action space (so clipping them changes nothing)."""
     rng = np.random.default_rng(0)
-    return (rng.standard_normal((400, M)) @ rng.standard_normal((M, M)) + 0.3).astype(np.float32)
+    a = 0.08 * rng.standard_normal((400, M)) @ rng.standard_normal((M, M)) + 0.03
+    assert np.abs(a).max() < 1.0
+    return a.astype(np.float32)
 
 
 def test_orderings():
@@ -107,11 +110,56 @@ def test_action_pca_from_datasets(write_dataset):
     pa = action_pca(a)
     assert pa.n_samples == 60 and pa.n_components == 4
     assert action_pca(a, episodes=[0]).n_samples == 20
-    pooled = action_pca([a, b])
+    pooled = action_pca([a, b], actions="raw")
     assert pooled.n_samples == 80
     np.testing.assert_allclose(
         pooled.mean, np.concatenate([a.field("action"), b.field("action")]).mean(0), rtol=1e-6
     )
+    clipped = action_pca([a, b])  # default: the pooled actions clipped to [-1, 1]
+    want = np.clip(np.concatenate([a.field("action"), b.field("action")]), -1, 1).mean(0)
+    np.testing.assert_allclose(clipped.mean, want, rtol=1e-6)
     # cross-task: a projector from a's PCs applied to b's actions
     out = make_projector(pa, 4)(b.field("action"))
     np.testing.assert_allclose(out, pa.mean + 0 * out, atol=1e-6)
+
+
+def _hand_pca(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and components (rows, best first) of ``x`` from ``np.cov`` + ``eigh``."""
+    w, v = np.linalg.eigh(np.cov(x, rowvar=False))
+    return x.mean(axis=0), v[:, np.argsort(w)[::-1]].T
+
+
+def test_csi_clipping_follows_the_reference(write_dataset):
+    """F8: PCs of the clipped actions, the clipped action projected, the projection sent
+    unclipped (default); ``actions="raw", send="clipped"`` is the behaviour before."""
+    rng = np.random.default_rng(7)
+    raw = 1.5 * rng.standard_normal((300, 3)) @ np.array([[1, 0.8, 0], [0, 1, 0.5], [0, 0, 1]])
+    assert (np.abs(raw) > 1).mean() > 0.3  # a policy whose mean often leaves the action space
+    ds = write_dataset([({"action": raw}, {})], float_dtype=None)
+    clipped = np.clip(raw, -1, 1)
+    mu, comps = _hand_pca(clipped)
+    pca = action_pca(ds)
+    np.testing.assert_allclose(pca.mean, mu, atol=1e-12)
+    np.testing.assert_allclose(np.abs(pca.components @ comps.T), np.eye(3), atol=1e-9)
+    # one component removed: project clip(a) on the first two PCs around mu; no output clip
+    c2 = pca.components[:2]
+    want = ((clipped - mu) @ c2.T) @ c2 + mu
+    out = make_projector(pca, 1)(raw)
+    np.testing.assert_allclose(out, want, atol=1e-12)
+    assert (np.abs(out) > 1).any()  # sent unclipped, as MyoSuite received them
+    np.testing.assert_array_equal(make_projector(pca, 0)(raw), clipped)  # nothing removed
+    # the behaviour before: PCs and projection of the raw mean, the projection clipped
+    mu_r, comps_r = _hand_pca(raw)
+    old_pca = action_pca(ds, actions="raw")
+    np.testing.assert_allclose(old_pca.mean, mu_r, atol=1e-12)
+    np.testing.assert_allclose(np.abs(old_pca.components @ comps_r.T), np.eye(3), atol=1e-9)
+    c2 = old_pca.components[:2]
+    old = make_projector(old_pca, 1, actions="raw", send="clipped")(raw)
+    np.testing.assert_allclose(old, np.clip(((raw - mu_r) @ c2.T) @ c2 + mu_r, -1, 1), atol=1e-12)
+    np.testing.assert_array_equal(make_projector(old_pca, 0, actions="raw")(raw), raw)
+    with pytest.raises(ValueError, match="unknown send"):
+        make_projector(pca, 1, send="sideways")
+    with pytest.raises(ValueError, match="unknown actions"):
+        action_pca(ds, actions="scaled")
+    result = csi_sweep(pca, lambda project: np.ones(2), k_removed=[0, 1], send="clipped")
+    assert result.actions == "clipped" and result.send == "clipped"

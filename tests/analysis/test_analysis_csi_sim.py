@@ -70,6 +70,28 @@ def test_removing_every_component_gives_a_constant_action(setup):
     np.testing.assert_array_equal(origin(actions), np.zeros_like(actions))
 
 
+def test_each_point_counts_the_action_entries_sent_outside_the_action_space(setup):
+    ctx, pca = setup
+    sent = []
+    transform = make_projector(pca, 0, actions="raw")  # the raw mean, unchanged
+    _plain(ctx, "far", 3, 0, transform=transform, on_step=lambda s: sent.append(s["action"]))
+    want = float((np.abs(np.concatenate(sent)) > 1).mean())
+    raw = simulate_csi(
+        ctx, pca, on="far", episodes=3, seed=0, orders=["best_to_worst"], actions="raw"
+    )
+    assert raw["best_to_worst"].beyond_bounds[0] == pytest.approx(want)
+    clipped = simulate_csi(ctx, pca, on="far", episodes=3, seed=0, orders=["best_to_worst"])
+    beyond = clipped["best_to_worst"].beyond_bounds
+    assert beyond.shape == (pca.n_components + 1,) and beyond[0] == 0.0  # clip(a) itself
+    assert np.all((beyond >= 0) & (beyond <= 1))
+    rows = clipped["best_to_worst"].rows()
+    assert rows[0]["beyond_bounds"] == 0.0 and clipped["best_to_worst"].send == "unclipped"
+    # PCs whose mean lies outside the action space: removing everything sends only that mean
+    far = fit_pca(np.random.default_rng(0).standard_normal((50, 2)) + 3.0)
+    out = simulate_csi(ctx, far, on="far", episodes=2, orders=["best_to_worst"], k_removed=[0, 2])
+    np.testing.assert_array_equal(out["best_to_worst"].beyond_bounds, [0.0, 1.0])
+
+
 def test_pcs_of_another_size_are_refused(setup):
     ctx, _ = setup
     other = fit_pca(np.random.default_rng(0).standard_normal((50, 3)))

@@ -53,6 +53,58 @@ def test_logistic_decoding_of_a_separable_condition():
     assert np.isnan(logistic_decoding(x, np.full(len(x), "cw")).mean)
 
 
+def _manual_fold_accuracy(x, labels, splitter, standardize):
+    """Per-fold accuracy computed directly with sklearn, for comparison."""
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    out = []
+    for train, test in splitter.split(x, labels):
+        model = LogisticRegression(max_iter=10_000)
+        model = make_pipeline(StandardScaler(), model) if standardize else model
+        out.append(model.fit(x[train], labels[train]).score(x[test], labels[test]))
+    return np.array(out)
+
+
+def test_condition_decoding_uses_shuffled_stratified_folds_on_raw_inputs():
+    """F8: StratifiedKFold(5, shuffle=True, random_state=42) on unscaled inputs by default;
+    shuffle=False, standardize=True is the behaviour before."""
+    from sklearn.model_selection import StratifiedKFold
+
+    rng = np.random.default_rng(6)
+    n = 200
+    labels = np.repeat(["ccw", "cw"], n // 2)  # rows in order, as a dataset stores them
+    drift = np.tile(np.linspace(-3, 3, n // 2), 2)  # the signal drifts along each class's rows
+    sign = np.where(labels == "cw", 1.0, -1.0)
+    x = np.column_stack([sign * (0.3 + drift**2) + rng.standard_normal(n), 50 * drift])
+    new = logistic_decoding(x, labels)
+    want = _manual_fold_accuracy(
+        x, labels, StratifiedKFold(5, shuffle=True, random_state=42), False
+    )
+    np.testing.assert_allclose(new.per_fold, want)
+    old = logistic_decoding(x, labels, shuffle=False, standardize=True)
+    np.testing.assert_allclose(
+        old.per_fold, _manual_fold_accuracy(x, labels, StratifiedKFold(5), True)
+    )
+    assert not np.allclose(new.per_fold, old.per_fold)  # the folds matter on drifting rows
+
+
+def test_decoding_reads_the_action_clipped(write_dataset):
+    """F8: the action layer as the reference recorded it (sb3 predict: clipped to [-1, 1])."""
+    rng = np.random.default_rng(9)
+    episodes = []
+    for _ in range(10):
+        action = 2.0 * rng.standard_normal((30, 2))
+        steps = {"action": action, "qpos": np.clip(action[:, :1], -1, 1)}
+        episodes.append((steps, {}))
+    ds = write_dataset(episodes, float_dtype=None)
+    clipped = decode_layers(ds, ["action"], class_target=None)
+    assert clipped.scores["action"]["joint_position"].mean == pytest.approx(1.0, abs=1e-9)
+    raw = decode_layers(ds, ["action"], class_target=None, clip_action=False)
+    assert raw.scores["action"]["joint_position"].mean < 0.95
+
+
 def make_layer_dataset(write_dataset, n_episodes=20, t=40):
     rng = np.random.default_rng(2)
     episodes = []

@@ -35,11 +35,20 @@ def test_active_muscle_counts():
 
 
 def test_active_muscles_from_dataset(write_dataset, tmp_path):
-    x = np.full((10, 4), 0.2)
-    x[:, 0] = 0.01
-    ds = write_dataset([({"muscle_act": x}, {}), ({"muscle_act": x[:3]}, {})])
-    curve = active_muscles(ds)
+    # excitation (ctrl): muscle 0 at 1%, three at 20%; activation state (muscle_act): all above
+    ctrl = np.full((10, 4), 0.2)
+    ctrl[:, 0] = 0.01
+    act = np.full((10, 4), 0.06)
+    steps = [
+        ({"ctrl": ctrl, "muscle_act": act}, {}),
+        ({"ctrl": ctrl[:3], "muscle_act": act[:3]}, {}),
+    ]
+    ds = write_dataset(steps)
+    curve = active_muscles(ds)  # default: ctrl, the reference's muscle_act (env.last_ctrl)
     assert curve.at_report == 3.0 and curve.n_steps == 13 and curve.label == "synthetic"
+    assert active_muscles(ds, "excitation").at_report == 3.0
+    assert active_muscles(ds, "muscle_act").at_report == 4.0  # the default before
+    assert active_muscles(ds, "activation").at_report == 4.0
     assert json.loads(curve.write_json(tmp_path / "m.json").read_text())["at_report"] == 3.0
     assert len(curve.write_csv(tmp_path / "m.csv").read_text().splitlines()) == 102
 
@@ -117,3 +126,15 @@ def test_layer_tangling_ranks_layers(write_dataset, tmp_path):
     assert write_tangling(res, tmp_path / "t.csv").read_text().startswith("layer,mean")
     lines = write_tangling(res, tmp_path / "e.csv", per_episode=True).read_text().splitlines()
     assert lines[0] == "episode,lstm_c,action,observation" and len(lines) == 7
+
+
+def test_action_layer_tangling_reads_the_clipped_action(write_dataset):
+    """The action as the reference recorded it (sb3 predict: clipped to [-1, 1])."""
+    t = np.arange(100) * 0.025
+    action = np.stack([2.0 * np.sin(2 * np.pi * t), 1.5 * np.cos(2 * np.pi * t)], axis=1)
+    ds = write_dataset([({"action": action}, {})], float_dtype=None)
+    clipped = layer_tangling(ds, "action").per_episode[0]
+    assert clipped == pytest.approx(episode_tangling(np.clip(action, -1, 1)), rel=1e-9)
+    raw = layer_tangling(ds, "action", clip_action=False).per_episode[0]
+    assert raw == pytest.approx(episode_tangling(action), rel=1e-9)
+    assert raw != pytest.approx(clipped, rel=1e-3)

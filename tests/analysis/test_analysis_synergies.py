@@ -86,6 +86,36 @@ def test_explained_variance_by_own_and_other_pca():
     assert ev_b[5] < 0.01 and ev_b[7] == pytest.approx(1.0)
 
 
+def test_cross_task_explained_variance_about_the_other_tasks_mean():
+    """F8, Figure 5: EV(n) = 1 - SSE_n / sum ||x - mu_other||^2 by default; about="own"
+    divides by the variance about x's own mean (the behaviour before)."""
+    a = np.array([[1.0, 0.5], [-1.0, 0.5], [1.0, -0.5], [-1.0, -0.5]])  # mean 0, PCs e1, e2
+    pca = fit_pca(a)
+    np.testing.assert_allclose(pca.components, np.eye(2), atol=1e-12)
+    b = np.array([[3.0, 1.0], [5.0, 1.0], [3.0, 3.0], [5.0, 3.0]])  # mean (4, 2)
+    # about a's mean 0: sum ||b||^2 = 88; on e1 the residual is b's second column: 1+1+9+9 = 20
+    np.testing.assert_allclose(explained_variance_by(pca, b), [0.0, 1 - 20 / 88, 1.0])
+    # about b's own mean: sum ||b - (4, 2)||^2 = 8
+    np.testing.assert_allclose(
+        explained_variance_by(pca, b, about="own"), [1 - 88 / 8, 1 - 20 / 8, 1.0]
+    )
+    with pytest.raises(ValueError, match="about must be"):
+        explained_variance_by(pca, b, about="mine")
+
+
+def test_muscle_synergies_read_the_excitation_by_default(write_dataset):
+    """F8: the reference's muscle_act was env.last_ctrl, our ctrl (2 equal latents here);
+    muscle_signal="activation" reads muscle_act (3 latents), the default before."""
+    rng = np.random.default_rng(8)
+    basis = orthonormal(rng, 3, 6)
+    ctrl = equal_variance_latents(rng, 200, 2) @ basis[:2] + 0.5
+    act = equal_variance_latents(rng, 200, 3) @ basis + 0.5
+    ds = write_dataset([({"ctrl": ctrl, "muscle_act": act}, {})], float_dtype=None)
+    assert synergy_table(ds).results["muscle_activation"]["all"].counts == (2, 2)
+    old = synergy_table(ds, muscle_signal="activation")
+    assert old.results["muscle_activation"]["all"].counts == (3, 3)
+
+
 def test_finite_difference_scale():
     t = np.arange(50)[:, None] * 0.025
     pos = np.hstack([2.0 * t, -t])
@@ -107,6 +137,7 @@ def test_synergy_table_per_condition(write_dataset, tmp_path):
         steps = {
             "qpos": qpos,
             "qvel": np.gradient(qpos, 0.025, axis=0),
+            "ctrl": rng.uniform(size=(100, 4)),
             "muscle_act": rng.uniform(size=(100, 4)),
         }
         episodes.append((steps, {"condition": "cw" if cw else "ccw"}))
