@@ -506,16 +506,10 @@ def _normalisation_overrides(norm: VecNormalizeStats | None) -> list[str]:
 
 
 def compose_config(overrides: list[str]) -> Any:
-    """The run config the ``curriculum-rl`` command would build from these overrides."""
-    from hydra import compose, initialize_config_module
-    from hydra.core.global_hydra import GlobalHydra
-
-    from curriculum_rl.cli import check_override_keys, open_subtrees
-    from curriculum_rl.config.schema import register_configs
+    """The run config the ``curriculum-rl`` command would build from these overrides (keys
+    checked, values validated)."""
+    from curriculum_rl.cli import check_override_keys
+    from curriculum_rl.config.precheck import precheck
 
     check_override_keys(overrides)
-    register_configs()
-    if GlobalHydra.instance().is_initialized():
-        GlobalHydra.instance().clear()
-    with initialize_config_module("curriculum_rl.conf", version_base=None):
-        return compose("config", overrides=open_subtrees(overrides))
+    return precheck(overrides)[0]
