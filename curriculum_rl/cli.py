@@ -118,13 +118,9 @@ def _run(cfg: Any, run_dir: Path | None = None) -> Any:
 
         run_dir = Path(cfg.run_dir or HydraConfig.get().runtime.output_dir)
     if mode == "train":
-        if not cfg.run_dir and cfg.resume and cfg.resume != "auto":
-            # A resumed run continues in the run directory it came from.
-            from curriculum_rl.train.checkpoint import run_dir_of
-
-            run_dir = run_dir_of(cfg.resume) or run_dir
         from hydra.core.hydra_config import HydraConfig
 
+        run_dir = _own_run_dir(cfg) or run_dir
         overrides = list(HydraConfig.get().overrides.task)
         cfg = _resumed(cfg, Path(run_dir), overrides)
         if cfg.get("init_from"):
@@ -247,17 +243,22 @@ def _print_status(args: list[str]) -> None:
     print(run_status(args[0]))
 
 
-def _run_dir_override(cfg: Any) -> list[str]:
-    """Pin Hydra's output directory to the run's own (``run_dir=``, or the run ``resume=``
-    continues), so Hydra creates no other folder."""
-    target = cfg.run_dir
-    if not target and cfg.resume and cfg.resume != "auto":
+def _own_run_dir(cfg: Any) -> Path | None:
+    """The run's own directory where the command line fixes it: ``run_dir=``, or the run
+    directory that ``resume=`` continues (a resumed run stays where it came from)."""
+    if cfg.run_dir:
+        return Path(str(cfg.run_dir))
+    if cfg.resume and cfg.resume != "auto":
         from curriculum_rl.train.checkpoint import run_dir_of
 
-        target = run_dir_of(cfg.resume)
-    if not target:
-        return []
-    return [f"hydra.run.dir='{Path(str(target)).expanduser().resolve()}'"]
+        return run_dir_of(cfg.resume)
+    return None
+
+
+def _run_dir_override(cfg: Any) -> list[str]:
+    """Pin Hydra's output directory to the run's own, so Hydra creates no other folder."""
+    target = _own_run_dir(cfg)
+    return [f"hydra.run.dir='{target.expanduser().resolve()}'"] if target else []
 
 
 # Third-party loggers that Hydra's INFO-level job logging would otherwise print at start-up

@@ -16,12 +16,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from curriculum_rl.build import ConfigError
+from curriculum_rl.curriculum.transition import HANDOFFS
 
 CHOICES: dict[str, tuple[str, ...]] = {
     "mode": ("train", "show", "eval"),
     "logger.backend": ("csv", "tensorboard", "wandb", "mlflow"),
     "curriculum.after_last": ("continue", "stop"),
-    "curriculum.handoff": ("best", "current"),
+    "curriculum.handoff": HANDOFFS,
 }
 
 

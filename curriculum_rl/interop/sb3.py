@@ -163,15 +163,13 @@ def _is_torch_zip(path: Path) -> bool:
 
 
 def _load_weights(raw: bytes, source: Path) -> dict[str, torch.Tensor]:
+    from curriculum_rl.train.checkpoint import CheckpointError, safe_torch_load
+
     try:
-        state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError as exc:
-        found = re.search(r"GLOBAL ([\w.]+)", str(exc))
-        if found:
-            raise Sb3ImportError(
-                f"{source}: the policy weights refer to {found.group(1)}, so they were refused "
-                "(only tensors are read; nothing in the file was run)"
-            ) from None
+        state = safe_torch_load(io.BytesIO(raw), source)
+    except CheckpointError as exc:
+        raise Sb3ImportError(f"the policy weights were refused: {exc}") from None
+    except pickle.UnpicklingError:
         raise Sb3ImportError(
             f"{source}: the policy weights are unreadable (not a torch state dict, or truncated)"
         ) from None

@@ -35,7 +35,7 @@ import random
 import re
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 import torch
@@ -184,23 +184,24 @@ def run_dir_of(target: str | os.PathLike[str]) -> Path | None:
     return path.parent.parent if path.parent.name == "checkpoints" else None
 
 
-def safe_torch_load(path: Path) -> Any:
+def safe_torch_load(file: Path | BinaryIO, name: str | Path | None = None) -> Any:
     """``torch.load`` restricted to :data:`CHECKPOINT_GLOBALS` (see the module docstring).
 
-    Raises :class:`CheckpointError` naming the file and what it tried to build when the file
+    ``file`` is a path or a binary stream (``name`` then says where it came from). Raises
+    :class:`CheckpointError` naming the file and what it tried to build when the file
     references anything outside the allowlist; nothing it names is imported or called.
     """
     try:
         with torch.serialization.safe_globals(CHECKPOINT_GLOBALS):
-            return torch.load(path, map_location="cpu", weights_only=True)
+            return torch.load(file, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
         found = _GLOBAL.search(str(exc))
         if found is None:
             raise
         raise CheckpointError(
-            f"{path} refers to {found.group(1)}, which a checkpoint may not hold (only tensors, "
-            "numpy RNG state and plain containers are loaded); nothing in it was run. Load only "
-            "checkpoints from sources you trust"
+            f"{name or file} refers to {found.group(1)}, which a checkpoint may not hold (only "
+            "tensors, numpy RNG state and plain containers are loaded); nothing in it was run. "
+            "Load only checkpoints from sources you trust"
         ) from None
 
 

@@ -20,7 +20,6 @@ from typing import Any
 import torch
 
 from curriculum_rl.build import ConfigError, to_container
-from curriculum_rl.curriculum.transition import HANDOFFS
 from curriculum_rl.models.normalization import RewardScaler
 from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic
 from curriculum_rl.train.checkpoint import CheckpointError, list_checkpoints, load_checkpoint
@@ -136,11 +135,9 @@ def resolve_resume(cfg: Any, run_dir: str | Path) -> str | None:
 
 
 def check_start_options(cfg: Any) -> str:
-    """Check ``curriculum.handoff`` and that ``init_from`` comes without ``resume``; returns the
-    hand-off mode."""
+    """Check that ``init_from`` comes without ``resume``; returns the hand-off mode (its value
+    is checked by ``validate_config`` and :class:`StageTransition`)."""
     handoff = str(cfg.curriculum.get("handoff", "best"))
-    if handoff not in HANDOFFS:
-        raise ConfigError(f"curriculum.handoff={handoff!r}; choices: {', '.join(HANDOFFS)}")
     if cfg.get("init_from") and cfg.get("resume") and cfg.resume != "auto":
         raise ConfigError(
             f"init_from={cfg.init_from} starts a new run and resume={cfg.resume} continues one: "

@@ -277,8 +277,7 @@ class BaodingEnv(HandTaskEnv):
         d.ctrl[:] = self._rsi_ctrl
         mujoco.mj_step(m, d, self.frame_skip)
         mujoco.mj_kinematics(m, d)  # the observation's post-step kinematics
-        trap = self.scene.trapezium
-        targets = d.xpos[trap] + self.target_local[i] @ d.xmat[trap].reshape(3, 3).T
+        targets = self._targets_of(i, d)
         for b, adr in enumerate(self.scene.ball_qpos):
             qpos[adr : adr + 2] = targets[b, :2]
         d.qpos[:] = qpos
@@ -288,10 +287,14 @@ class BaodingEnv(HandTaskEnv):
     def _balls_on_targets(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """RSI ``above_hand``: put each ball at its target's (x, y), resting ``RSI_CLEARANCE``
         above the hand."""
-        trap = self.scene.trapezium
-        targets = d.xpos[trap] + self.target_local[i] @ d.xmat[trap].reshape(3, 3).T
+        targets = self._targets_of(i, d)
         for b in range(2):
             scene_lib.place_above_hand(m, d, self.scene, b, targets[b, :2], targets[b, 2] + 0.1)
+
+    def _targets_of(self, i: int, d: mujoco.MjData) -> np.ndarray:
+        """``[2, 3]`` world positions of env ``i``'s targets on the kinematics in ``d``."""
+        trap = self.scene.trapezium
+        return d.xpos[trap] + self.target_local[i] @ d.xmat[trap].reshape(3, 3).T
 
     def _place_targets(self, idx: Rows, counter: np.ndarray) -> None:
         """Set the targets (trapezium frame) of envs ``idx`` for control-step ``counter``."""

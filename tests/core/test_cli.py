@@ -197,29 +197,28 @@ def test_the_slurm_launcher_preset_composes():
     assert "submitit_folder" in out.stdout and "partition: cpu" in out.stdout
 
 
-def test_an_interrupted_run_keeps_a_consistent_checkpoint_and_resumes(tmp_path):
-    require_pointmass()
-    run = tmp_path / "run"
+def signal_a_running_run(command, run, sig, settle, cwd=None):
+    """Start ``command`` (a training run writing ``run``), wait until it has logged and run
+    ``settle`` seconds more, send ``sig``; returns ``(exit code, stderr)``."""
     proc = subprocess.Popen(
-        [
-            *CLI,
-            "task=pointmass",
-            *TINY,
-            "total_frames=10000000",
-            "checkpoint.every_frames=100000000",
-            f"run_dir={run}",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
+        command, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
     )
     deadline = time.time() + 300
     while time.time() < deadline and not (run / "metrics.csv").exists():
         time.sleep(0.1)
-    time.sleep(3)
-    proc.send_signal(signal.SIGINT)
+    time.sleep(settle)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+    return proc.returncode, err
+
+
+def test_an_interrupted_run_keeps_a_consistent_checkpoint_and_resumes(tmp_path):
+    require_pointmass()
+    run = tmp_path / "run"
+    command = [*CLI, "task=pointmass", *TINY, "total_frames=10000000"]
+    command += ["checkpoint.every_frames=100000000", f"run_dir={run}"]
+    code, err = signal_a_running_run(command, run, signal.SIGINT, settle=3)
+    assert code == 130 and "interrupted" in err and "Traceback" not in err
     from curriculum_rl.train.run_dir import load_events
 
     (event,) = [e for e in load_events(run / "events.jsonl") if e["event"] == "interrupted"]
@@ -261,20 +260,9 @@ def test_sigusr2_checkpoints_then_hands_over_to_the_requeue_handler(tmp_path):
     iteration, then calls the handler installed before ours, which requeues the job."""
     require_pointmass()
     run, marker = tmp_path / "run", tmp_path / "requeued"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", _REQUEUE_SCRIPT, str(run), str(marker)],
-        cwd=REPO,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.time() + 300
-    while time.time() < deadline and not (run / "metrics.csv").exists():
-        time.sleep(0.1)
-    time.sleep(2)
-    proc.send_signal(signal.SIGUSR2)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 3 and marker.read_text() == "requeued", err
+    command = [sys.executable, "-c", _REQUEUE_SCRIPT, str(run), str(marker)]
+    code, err = signal_a_running_run(command, run, signal.SIGUSR2, settle=2, cwd=REPO)
+    assert code == 3 and marker.read_text() == "requeued", err
     from curriculum_rl.train.run_dir import load_events
 
     (event,) = [e for e in load_events(run / "events.jsonl") if e["event"] == "interrupted"]
