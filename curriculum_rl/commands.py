@@ -191,7 +191,7 @@ def _format_summary(plugin: Any, label: str, path: Path, summary: dict[str, floa
 def record_video(
     plugin: Any, actor: Any, params: Any, env_config: Any, seed: int, out: Path
 ) -> Path:
-    """Render one deterministic episode to a video (MP4, or GIF without the video extra; see
+    """Render one deterministic episode to a video (MP4, or GIF where no ffmpeg can run; see
     :mod:`curriculum_rl.video`)."""
     from curriculum_rl.envs.rendering import close_all_renderers
     from curriculum_rl.train.evaluation import run_episodes

@@ -1,9 +1,9 @@
 """Episode videos: one frame per control step, at the env's control rate.
 
-MP4 (H.264) through imageio's ffmpeg plugin when the ``video`` extra is installed
-(``pip install 'curriculum-rl[video]'``: imageio and imageio-ffmpeg, which bundles an ffmpeg
-binary); otherwise an animated GIF written by Pillow (no extra dependency, palette-quantised, so
-larger and coarser than MP4, and timed in GIF's 10 ms steps: 40 Hz plays at 50 fps).
+MP4 (H.264) through imageio's ffmpeg plugin (imageio-ffmpeg, a dependency, bundles an ffmpeg
+binary). Where that binary cannot run (a platform without an imageio-ffmpeg wheel), an animated
+GIF written by Pillow instead: palette-quantised, so larger and coarser than MP4, and timed in
+GIF's 10 ms steps (40 Hz plays at 50 fps).
 """
 
 from __future__ import annotations
@@ -24,11 +24,13 @@ def video_fps(env: Any) -> int:
 
 
 def mp4_available() -> bool:
-    """Whether imageio with its ffmpeg plugin is installed."""
+    """Whether imageio's ffmpeg plugin and its ffmpeg binary are there."""
     try:
         import imageio  # noqa: F401
-        import imageio_ffmpeg  # noqa: F401
-    except ImportError:
+        import imageio_ffmpeg
+
+        imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
         return False
     return True
 

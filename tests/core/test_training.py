@@ -212,3 +212,48 @@ def test_a_learner_off_the_cpu_acts_through_synced_cpu_copies(tmp_path, monkeypa
         for key, value in learner.state_dict().items():
             assert torch.equal(copy.state_dict()[key], value.cpu()), key
     assert float(actor.trunk.obs_norm.count) > 1.0  # statistics reached the copies too
+
+
+def test_the_learner_path_keeps_to_its_device_on_meta(tmp_path):
+    """No hard-coded CPU tensors where the learner works: with the networks, the PPO loss and
+    GAE on the ``meta`` device (shapes only, no data), the critic's bootstrap values, the
+    advantages, the value targets, the actor's step and the normaliser's update all stay on
+    it. (The update's minibatch loop cannot run on meta: its length-bucketed LSTM segments and
+    TorchRL's loss read values, so that part is exercised with acting copies above.)"""
+    from curriculum_rl.train import trainer as trainer_module
+    from curriculum_rl.train.ppo import PPO
+
+    require_pointmass()
+    cfg = compose(["task=pointmass", *TINY, "total_frames=400"])
+    run = Trainer(cfg, tmp_path / "run")
+    seen = {}
+
+    class Collected(Exception):
+        pass
+
+    def grab(batch):
+        seen["batch"] = batch.clone()
+        raise Collected
+
+    run.ppo.compute_advantages = grab
+    with pytest.raises(Collected):
+        run.run_training()
+    batch = seen["batch"]
+    obs_dim, act_dim = batch["observation"].shape[-1], batch["action"].shape[-1]
+    actor, critic = trainer_module.build_networks(cfg, obs_dim, act_dim)
+    # TorchRL's ClipPPOLoss reads its coefficients' values when built: build it, then move.
+    ppo = PPO(actor, critic, run.curriculum.algo_settings(run.base_algo))
+    meta = torch.device("meta")
+    for module in (actor, critic, ppo.loss, ppo.gae):
+        module.to(meta)
+    on_meta = batch.to(meta)
+    ppo.compute_advantages(on_meta)
+    for key in ("advantage", "value_target", ("next", "state_value")):
+        assert on_meta.get(key).device == meta, key
+    loc, scale, h, c = actor.step(
+        on_meta["observation"][:, 0], on_meta["actor_h"][:, 0], on_meta["actor_c"][:, 0],
+        on_meta["is_init"][:, 0],
+    )
+    assert {t.device for t in (loc, scale, h, c)} == {meta}
+    actor.trunk.obs_norm.update(on_meta["observation"])
+    assert actor.trunk.obs_norm.count.device == meta

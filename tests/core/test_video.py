@@ -1,4 +1,4 @@
-"""Episode videos: MP4 with the video extra, else a GIF, one frame per control step."""
+"""Episode videos: MP4 by default, a GIF where no ffmpeg can run, one frame per control step."""
 
 from __future__ import annotations
 
@@ -23,8 +23,8 @@ def test_without_an_mp4_encoder_a_gif_is_written(tmp_path, monkeypatch):
         assert gif.n_frames == 12 and gif.size == (48, 36)
 
 
-def test_with_the_video_extra_an_mp4_is_written(tmp_path):
-    pytest.importorskip("imageio_ffmpeg", reason="the video extra is not installed")
+def test_an_mp4_is_written_by_default(tmp_path):
+    assert video.mp4_available(), "imageio-ffmpeg is a dependency: its ffmpeg must run here"
     path = video.write_video(_frames(), tmp_path / "episode.mp4", fps=40)
     assert path.suffix == ".mp4" and path.stat().st_size > 1000
     import imageio.v2 as imageio

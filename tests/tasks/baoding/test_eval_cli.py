@@ -71,13 +71,12 @@ def test_eval_records_a_video_of_one_episode(checkpoint):
     video = [line.split(": ", 1)[1] for line in lines if line.startswith("video: ")]
     assert video and os.path.getsize(video[0]) > 10_000
     length = json.loads((checkpoint / "eval" / "P1" / "summary.json").read_text())
-    if video[0].endswith(".gif"):
-        from PIL import Image
+    assert video[0].endswith(".mp4"), video  # MP4 by default (imageio-ffmpeg is a dependency)
+    import imageio.v2 as imageio
 
-        with Image.open(video[0]) as gif:
-            # 25 ms per frame (40 Hz); GIF delays are multiples of 10 ms
-            assert 20 <= gif.info["duration"] <= 30
-            assert gif.n_frames >= 10
+    reader = imageio.get_reader(video[0])
+    assert reader.get_meta_data()["fps"] == 40  # one frame per 25 ms control step
+    assert sum(1 for _ in reader) >= 10
     assert length["episodes"] == 2
 
 

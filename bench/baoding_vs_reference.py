@@ -1,0 +1,238 @@
+"""Our Baoding learning curves against the reference's own, per frame, from the runs' logs.
+
+Two comparisons, each a figure and a table printed at the reference's milestone frames:
+
+* ``stage01``: a run trained from scratch on SDS step 01 (``01_hold``) against the reference's
+  step-01 training rollouts (``sds-curves/01_rsi_static_tb_rollout.csv``: SB3's
+  ``rollout/ep_len_mean``, the mean length of the last 100 finished training episodes of the
+  stochastic policy, and its solved fraction inferred as ``(return - length) / 1000``) and its
+  deterministic evaluations (``01_rsi_static_evaluations.csv``, 75 episodes every 480k frames).
+  Our side is read the same way: per batch, the episode-weighted mean over the most recent
+  batches holding at least 100 finished episodes, so both curves average the same number of
+  episodes.
+* ``stage02``: the stage after the first promotion of a ``curriculum=sds`` run (e.g. one
+  continued from the authors' imported step-01 policy with ``init_from=``), frames counted from
+  that stage's start, against the reference's step-02 ``eval/score`` / 1000
+  (``02_rsi_period_30_tb_eval_score.csv``; the reference loaded a step-01 model there too).
+
+Usage::
+
+    python bench/baoding_vs_reference.py stage01 RUN_DIR [--out PNG]
+    python bench/baoding_vs_reference.py stage02 RUN_DIR [--stage 02_speed_30_rp] [--out PNG]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+CURVES = REPO.parent / "shared" / "reference" / "sds-curves"
+MILESTONES = {
+    "stage01": (50_000, 200_000, 400_000, 800_000, 1_600_000),
+    "stage02": (50_000, 200_000),
+}
+TARGET_RATIO = 0.8  # issue 14: >= 0.8 x the reference's episode length at 800k and 1.6M frames
+EPISODE_WINDOW = 100  # SB3's ep_info_buffer
+
+
+def read_reference(path: Path) -> dict[str, np.ndarray]:
+    """A reference curve CSV as column name -> float array."""
+    if not path.exists():
+        sys.exit(f"error: reference curve {path} not found (pass --curves DIR)")
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def read_run(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """metrics.csv of a run as metric -> (frames, values)."""
+    path = run_dir / "metrics.csv"
+    if not path.exists():
+        sys.exit(f"error: {path} not found: pass a run directory")
+    series: dict[str, list[tuple[float, float]]] = {}
+    with path.open(newline="") as f:
+        for row in csv.DictReader(f):
+            series.setdefault(row["metric"], []).append((float(row["frames"]), float(row["value"])))
+    return {k: tuple(np.array(c) for c in zip(*v, strict=True)) for k, v in series.items()}
+
+
+def episode_window_mean(
+    counts: np.ndarray, means: np.ndarray, window: int = EPISODE_WINDOW
+) -> np.ndarray:
+    """Per batch, the mean over the last ``window`` finished episodes (SB3's rolling
+    ``ep_len_mean``), from per-batch episode counts and means: the newest batches are taken
+    whole until they hold ``window`` episodes, the oldest of them only in part."""
+    out = np.full(len(means), np.nan)
+    for i in range(len(means)):
+        need, total, weight = float(window), 0.0, 0.0
+        for j in range(i, -1, -1):
+            take = min(counts[j], need)
+            total += take * means[j]
+            weight += take
+            need -= take
+            if need <= 0:
+                break
+        if weight > 0:
+            out[i] = total / weight
+    return out
+
+
+def at(frames: np.ndarray, values: np.ndarray, frame: float) -> float:
+    """The curve's value at ``frame`` (linear interpolation; NaN outside the curve)."""
+    if len(frames) == 0 or frame < frames[0] or frame > frames[-1]:
+        return float("nan")
+    return float(np.interp(frame, frames, values))
+
+
+def training_curves(metrics: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Our training episode length and solved fraction over the last 100 episodes."""
+    frames, counts = metrics["train/episodes"]
+    out = {}
+    for key in ("train/episode_length", "train/solved_fraction"):
+        f, v = metrics[key]
+        if not np.array_equal(f, frames):  # batches without finished episodes log no means
+            keep = np.isin(frames, f)
+            c = counts[keep]
+        else:
+            c = counts
+        out[key] = (f, episode_window_mean(c, v))
+    return out
+
+
+def pyplot():  # noqa: ANN201
+    """matplotlib's pyplot on the file-only backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save(fig, out: Path) -> None:  # noqa: ANN001
+    """Write ``fig`` to ``out`` and say where."""
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    print(f"figure: {out}")
+
+
+def stage01(args: argparse.Namespace) -> None:
+    plt = pyplot()
+    metrics = read_run(args.run)
+    ours = training_curves(metrics)
+    ref = read_reference(args.curves / "01_rsi_static_tb_rollout.csv")
+    ref_eval = read_reference(args.curves / "01_rsi_static_evaluations.csv")
+    ref_f, ref_len = ref["timesteps"], ref["ep_len_mean"]
+    ref_solved = ref["inferred_solved_frac_(R-L)/1000"]
+    our_f, our_len = ours["train/episode_length"]
+    sol_f, our_solved = ours["train/solved_fraction"]
+    last = float(our_f[-1])
+
+    print(f"run: {args.run} ({last:,.0f} frames)")
+    print("| frames | ep. length ours | reference | ours / ref | solved ours | reference |")
+    print("|---|---|---|---|---|---|")
+    for m in MILESTONES["stage01"]:
+        lo, lr = at(our_f, our_len, m), at(ref_f, ref_len, m)
+        so, sr = at(sol_f, our_solved, m), at(ref_f, ref_solved, m)
+        print(f"| {m / 1e3:,.0f}k | {lo:.1f} | {lr:.1f} | {lo / lr:.2f} | {so:.3f} | {sr:.3f} |")
+    reached = [m for m in (800_000, 1_600_000) if m <= last]
+    for m in reached:
+        ratio = at(our_f, our_len, m) / at(ref_f, ref_len, m)
+        verdict = "meets" if ratio >= TARGET_RATIO else "misses"
+        print(f"at {m / 1e6:.1f}M frames: {ratio:.2f} x the reference, {verdict} >= {TARGET_RATIO}")
+
+    cut = ref_f <= max(last, 1_600_000) * 1.02
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.3))
+    ax = axes[0]
+    ax.plot(ref_f[cut] / 1e6, ref_len[cut], color="0.4", label="reference (its TensorBoard log)")
+    ax.plot(
+        ref_f[cut] / 1e6, TARGET_RATIO * ref_len[cut], ":", color="0.6", label="0.8 x reference"
+    )
+    ax.plot(our_f / 1e6, our_len, color="tab:blue", label="curriculum-rl")
+    ax.set_ylabel("training episode length (steps, last 100 episodes)")
+    ax.set_title("Training episode length (stochastic policy)")
+    ax = axes[1]
+    ax.plot(ref_f[cut] / 1e6, ref_solved[cut], color="0.4", label="reference, (R - L) / 1000")
+    ax.plot(sol_f / 1e6, our_solved, color="tab:blue", label="curriculum-rl")
+    ax.set_ylabel("training solved fraction (last 100 episodes)")
+    ax.set_title("Training solved fraction")
+    ax = axes[2]
+    ecut = ref_eval["timesteps"] <= max(last, 1_600_000) * 1.02
+    ax.plot(
+        ref_eval["timesteps"][ecut] / 1e6,
+        ref_eval["inferred_solved_frac_(R-L)/1000"][ecut],
+        "s-",
+        color="0.4",
+        label="reference (75 episodes / 480k frames)",
+    )
+    if "eval/solved_fraction" in metrics:
+        ef, ev = metrics["eval/solved_fraction"]
+        ax.plot(ef / 1e6, ev, "o-", ms=3, color="tab:blue", label="curriculum-rl (20 episodes)")
+    ax.set_ylabel("eval solved fraction (deterministic policy)")
+    ax.set_title("Deterministic evaluation")
+    for ax in axes:
+        ax.set_xlabel("frames in stage 01_hold (millions)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Baoding SDS step 01 from scratch, the paper's settings: ours vs the reference")
+    save(fig, args.out or REPO / "tasks" / "baoding" / "docs" / "stage01_vs_reference.png")
+
+
+def stage02(args: argparse.Namespace) -> None:
+    plt = pyplot()
+    timeline_path = args.run / "timeline.csv"
+    with timeline_path.open(newline="") as f:
+        timeline = list(csv.DictReader(f))
+    rows = [r for r in timeline if r["stage"] == args.stage]
+    if not rows:
+        stages = ", ".join(r["stage"] for r in timeline)
+        sys.exit(f"error: stage {args.stage!r} not in {timeline_path} (stages: {stages})")
+    start = float(rows[0]["start_frame"])
+    metrics = read_run(args.run)
+    ef, ev = metrics["eval/solved_fraction"]
+    inside = ef > start
+    if rows[0].get("end_frame"):
+        inside &= ef <= float(rows[0]["end_frame"])
+    ef, ev = ef[inside] - start, ev[inside]
+    ref = read_reference(args.curves / "02_rsi_period_30_tb_eval_score.csv")
+    rf, rv = ref["timesteps"], ref["solved_frac_score/1000"]
+    print(f"run: {args.run}, stage {args.stage} from frame {start:,.0f} ({ef[-1]:,.0f} frames in)")
+    print("| frames in stage | eval solved fraction ours | reference eval/score / 1000 |")
+    print("|---|---|---|")
+    for m in MILESTONES["stage02"]:
+        print(f"| {m / 1e3:,.0f}k | {at(ef, ev, m):.3f} | {at(rf, rv, m):.3f} |")
+    fig, ax = plt.subplots(figsize=(8, 4.3))
+    cut = rf <= max(ef[-1], 200_000) * 1.05
+    ax.plot(rf[cut] / 1e6, rv[cut], color="0.4", label="reference eval/score / 1000")
+    ax.plot(ef / 1e6, ev, "o-", ms=3, color="tab:blue", label="curriculum-rl eval solved fraction")
+    ax.set_xlabel(f"frames in stage {args.stage} (millions)")
+    ax.set_ylabel("eval solved fraction")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Baoding SDS step 02 from the authors' step-01 policy: ours vs the reference")
+    save(fig, args.out or REPO / "tasks" / "baoding" / "docs" / "stage02_vs_reference.png")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="comparison", required=True)
+    for name, fn in (("stage01", stage01), ("stage02", stage02)):
+        p = sub.add_parser(name)
+        p.add_argument("run", type=Path, help="run directory")
+        p.add_argument("--curves", type=Path, default=CURVES, help="reference sds-curves folder")
+        p.add_argument("--out", type=Path, default=None, help="figure path")
+        if name == "stage02":
+            p.add_argument("--stage", default="02_speed_30_rp", help="stage name to compare")
+        p.set_defaults(fn=fn)
+    args = parser.parse_args()
+    args.fn(args)
+
+
+if __name__ == "__main__":
+    main()
