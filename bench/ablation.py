@@ -1,0 +1,234 @@
+"""Curricula against each other on one final task: the paper's Figure 1G for any task.
+
+Takes the run directories of an ablation grid (a Hydra multirun's sweep folder, or run folders
+named one by one), evaluates each run's latest checkpoint on the **final task** with one
+evaluator (the same episodes, env seed and env count for every run; deterministic policy), and
+writes
+
+* a table, printed and as ``ablation.csv`` beside the figure: curriculum, seed, frames trained,
+  stages entered, the frame of the first promotion, wall-clock, and the final-task primary
+  metric (mean and SEM over the episodes);
+* the figure: final-task metric per curriculum, one point per seed, the mean as a bar.
+
+The final task is each run's curriculum's last stage; the script refuses runs whose final tasks
+(or env configs, or tasks) differ, since then the comparison would not be on equal terms.
+
+Usage::
+
+    curriculum-rl -m task=hand_pose curriculum=none,target_distance seed=0,1,2 total_frames=...
+    python bench/ablation.py runs/multirun/<time> --out tasks/hand_pose/docs/ablation_hand_pose.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+DEFAULT_EPISODES = 100
+DEFAULT_SEED = 2_000_003  # mode=eval's default evaluation seed
+
+
+@dataclass
+class RunResult:
+    """One run of the grid, evaluated on the final task."""
+
+    run: Path
+    curriculum: str
+    seed: int
+    frames: int
+    stages_entered: int
+    first_promotion: int | None
+    wall_clock_s: float
+    metric: float
+    metric_sem: float
+
+
+def find_runs(paths: list[Path]) -> list[Path]:
+    """Run directories among ``paths`` (a run folder itself, or any folder holding runs)."""
+    runs: list[Path] = []
+    for path in paths:
+        if (path / "checkpoints").is_dir():
+            runs.append(path)
+            continue
+        found = sorted(p.parent for p in path.rglob("checkpoints") if p.is_dir())
+        if not found:
+            sys.exit(f"error: no run directory (with checkpoints/) under {path}")
+        runs.extend(found)
+    return runs
+
+
+def _timeline(run: Path) -> list[dict[str, str]]:
+    path = run / "timeline.csv"
+    if not path.exists():
+        return []
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _wall_clock(run: Path) -> float:
+    """Seconds the run trained (the last ``wall_time_s`` in its metrics.csv)."""
+    last = 0.0
+    with (run / "metrics.csv").open(newline="") as f:
+        for row in csv.DictReader(f):
+            last = max(last, float(row["wall_time_s"]))
+    return last
+
+
+def evaluate_grid(
+    runs: list[Path], episodes: int, seed: int, num_envs: int
+) -> tuple[str, str, list[RunResult]]:
+    """Evaluate every run's latest checkpoint on the common final task: ``(task, final stage
+    name, results)``."""
+    from curriculum_rl.commands import load_checkpoint_context
+    from curriculum_rl.train.evaluation import EvalResult, run_episodes
+
+    torch.set_num_threads(1)
+    reference: tuple[str, Any, Any] | None = None
+    final_name = ""
+    results = []
+    for run in runs:
+        ctx = load_checkpoint_context(run)
+        name, params = ctx.variant("last")
+        key = (ctx.task, params, ctx.env_config)
+        if reference is None:
+            reference, final_name = key, name
+        elif key != reference:
+            sys.exit(
+                f"error: {run} has another final task, env config or task than {runs[0]} "
+                f"(final stage {name!r} vs {final_name!r}): not comparable"
+            )
+        env = ctx.make_env(num_envs, params, seed)
+        try:
+            env.set_params(params)
+            stats = run_episodes(env, ctx.actor, episodes, seed, exact=True)
+        finally:
+            env.close()
+        summary = EvalResult(stats, ctx.plugin.condition_names).summary("")
+        metric = ctx.plugin.primary_metric
+        config = ctx.payload["config"]
+        timeline = _timeline(run)
+        results.append(
+            RunResult(
+                run=run,
+                curriculum=str(config["curriculum"]["name"]),
+                seed=int(config["seed"]),
+                frames=int(ctx.payload["counters"]["frames"]),
+                stages_entered=len(timeline),
+                first_promotion=int(timeline[1]["start_frame"]) if len(timeline) > 1 else None,
+                wall_clock_s=_wall_clock(run),
+                metric=summary[metric],
+                metric_sem=summary[f"{metric}_sem"],
+            )
+        )
+        r = results[-1]
+        print(f"  {r.curriculum}, seed {r.seed}: {metric} {r.metric:.3f} ({run})")
+    assert reference is not None
+    return reference[0], final_name, results
+
+
+def write_table(results: list[RunResult], metric: str, out: Path) -> None:
+    header = [
+        "curriculum",
+        "seed",
+        "frames",
+        "stages_entered",
+        "first_promotion_frame",
+        "wall_clock_min",
+        f"final_{metric}",
+        f"final_{metric}_sem",
+        "run",
+    ]
+    rows = [
+        [
+            r.curriculum,
+            r.seed,
+            r.frames,
+            r.stages_entered,
+            "" if r.first_promotion is None else r.first_promotion,
+            f"{r.wall_clock_s / 60:.1f}",
+            f"{r.metric:.4f}",
+            f"{r.metric_sem:.4f}",
+            str(r.run),
+        ]
+        for r in results
+    ]
+    with out.open("w", newline="") as f:
+        csv.writer(f).writerows([header, *rows])
+    print("| " + " | ".join(header[:-1]) + " |")
+    print("|" + "---|" * (len(header) - 1))
+    for row in rows:
+        print("| " + " | ".join(str(v) for v in row[:-1]) + " |")
+
+
+def plot(
+    results: list[RunResult], order: list[str], task: str, final: str, metric: str, out: Path
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(1.6 + 1.5 * len(order), 4.2))
+    rng = np.random.default_rng(0)
+    for x, name in enumerate(order):
+        values = np.array([r.metric for r in results if r.curriculum == name])
+        ax.bar(x, values.mean(), width=0.6, color="0.85", edgecolor="0.4")
+        ax.scatter(x + rng.uniform(-0.12, 0.12, len(values)), values, color="tab:blue", zorder=3)
+    frames = sorted({r.frames for r in results})
+    budget = f"{frames[0]:,} frames each" if len(frames) == 1 else "unequal frame budgets"
+    seeds = len({r.seed for r in results})
+    ax.set_xticks(range(len(order)), order)
+    ax.set_xlabel("curriculum")
+    ax.set_ylabel(f"final-task {metric.replace('_', ' ')}")
+    ax.set_title(f"{task}: final task {final}, {budget}, {seeds} seeds", fontsize=10)
+    ax.set_ylim(bottom=0)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    print(f"figure: {out}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("paths", nargs="+", type=Path, help="sweep folder(s) or run folders")
+    parser.add_argument("--out", type=Path, required=True, help="figure path (.png)")
+    parser.add_argument("--episodes", type=int, default=DEFAULT_EPISODES)
+    parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="evaluation env seed")
+    parser.add_argument("--num-envs", type=int, default=10)
+    parser.add_argument(
+        "--order", default=None, help="curricula left to right, comma-separated (default: seen)"
+    )
+    args = parser.parse_args(argv)
+    start = time.perf_counter()
+    runs = find_runs(args.paths)
+    print(f"{len(runs)} runs; final-task evaluation: {args.episodes} episodes, seed {args.seed}")
+    task, final, results = evaluate_grid(runs, args.episodes, args.seed, args.num_envs)
+    from curriculum_rl.registry import load_task
+
+    metric = load_task(task).primary_metric
+    seen = list(dict.fromkeys(r.curriculum for r in results))
+    order = args.order.split(",") if args.order else seen
+    missing = set(seen) - set(order)
+    if missing:
+        sys.exit(f"error: --order lacks curricula {sorted(missing)}")
+    write_table(results, metric, args.out.with_suffix(".csv"))
+    plot(results, order, task, final, metric, args.out)
+    for name in order:
+        values = [r.metric for r in results if r.curriculum == name]
+        mean = float(np.mean(values)) if values else math.nan
+        print(f"{name}: mean {mean:.3f} over {len(values)} seeds")
+    print(f"total {time.perf_counter() - start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,72 @@
+"""The ablation bench evaluates a grid's runs on one final task with one evaluator."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+from curriculum_rl.train.trainer import train
+from tests.helpers import TINY, compose, require_pointmass
+
+BENCH = Path(__file__).resolve().parents[2] / "bench" / "ablation.py"
+
+
+def _load_bench():
+    spec = importlib.util.spec_from_file_location("ablation", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["ablation"] = module  # its dataclass resolves annotations through it
+    spec.loader.exec_module(module)
+    return module
+
+
+def _train(root: Path, curriculum: str, seed: int, *extra: str) -> Path:
+    run_dir = root / f"{curriculum}_{seed}"
+    cfg = compose(
+        ["task=pointmass", f"curriculum={curriculum}", f"seed={seed}", *TINY, "total_frames=1600"]
+        + list(extra)
+    )
+    train(cfg, run_dir)
+    return run_dir
+
+
+@pytest.fixture(scope="module")
+def grid(tmp_path_factory):
+    require_pointmass()
+    root = tmp_path_factory.mktemp("sweep")
+    for curriculum in ("none", "distance"):
+        for seed in (0, 1):
+            _train(root, curriculum, seed)
+    return root
+
+
+def test_every_run_is_scored_on_the_same_final_task(grid, tmp_path, capsys):
+    bench = _load_bench()
+    out = tmp_path / "ablation_pointmass.png"
+    bench.main([str(grid), "--out", str(out), "--episodes", "16", "--order", "none,distance"])
+    assert out.stat().st_size > 5_000
+    with out.with_suffix(".csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert sorted((r["curriculum"], r["seed"]) for r in rows) == [
+        ("distance", "0"),
+        ("distance", "1"),
+        ("none", "0"),
+        ("none", "1"),
+    ]
+    assert {r["frames"] for r in rows} == {"1600"}
+    assert all(0.0 <= float(r["final_solved_fraction"]) <= 1.0 for r in rows)
+    # One evaluator: scoring a run again, alone, gives the same number.
+    again = bench.evaluate_grid([Path(rows[0]["run"])], 16, bench.DEFAULT_SEED, 10)[2][0]
+    assert again.metric == pytest.approx(float(rows[0]["final_solved_fraction"]))
+    printed = capsys.readouterr().out
+    assert "none: mean" in printed and "distance: mean" in printed
+
+
+def test_runs_on_another_final_task_are_refused(grid, tmp_path):
+    bench = _load_bench()
+    other = _train(tmp_path, "none", 0, "task.env.episode_steps=30")
+    with pytest.raises(SystemExit, match="another final task, env config or task"):
+        bench.main([str(grid / "none_0"), str(other), "--out", str(tmp_path / "x.png")])
