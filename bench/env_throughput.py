@@ -13,11 +13,18 @@ from other processes hits both alike:
   from other processes hits both alike, and the mean random-action episode length next to the
   reference implementation's (MyoSuite's, where known).
 
+With ``--gym`` it measures instead each task's gymnasium view, one env as other libraries step
+it: ``gymnasium.make(id)`` (with the wrappers ``make`` adds) stepped with uniform random actions
+in [-1, 1] and reset at each episode end (reset time included), against ``mj_step(m, d,
+frame_skip)`` on a copy of that env's own model and data, in the same alternating segments.
+
 Add a task by adding a :class:`BenchTask` to :data:`TASKS`. Usage::
 
     python bench/env_throughput.py                # all tasks, 16 and 64 envs, 1 and 2 threads
     python bench/env_throughput.py --tasks baoding_p1 --num-envs 8 --threads 1 --rounds 10
     python bench/env_throughput.py --tasks hand_pose hand_reach
+    python bench/env_throughput.py --gym          # every task's gymnasium id, one env
+    python bench/env_throughput.py --gym --tasks baoding_p1 pen --rounds 10
 """
 
 from __future__ import annotations
@@ -50,12 +57,15 @@ class BenchTask:
         reference_label: where that number comes from.
         make_reference_env: optional env factory with the reference's episode-ending settings,
             for the episode-length comparison when ``make_env`` differs from them.
+        gym_id: the task's gymnasium id as ``gymnasium.make`` takes it (``module:id`` imports
+            the task package, which registers it), for ``--gym``.
     """
 
     make_env: Callable[[int, int], Any]
     reference_episode_length: float | None = None
     reference_label: str = ""
     make_reference_env: Callable[[int, int], Any] | None = None
+    gym_id: str = ""
 
 
 def _baoding(drop_threshold: float | None = None) -> Callable[[int, int], Any]:
@@ -113,28 +123,33 @@ TASKS: dict[str, BenchTask] = {
         reference_episode_length=17.7,
         reference_label="MyoSuite myoChallengeBaodingP1-v1 (drop 1.25 m)",
         make_reference_env=_baoding(drop_threshold=1.25),
+        gym_id="curriculum_rl_tasks.baoding:curriculum_rl/BaodingP1-v0",
     ),
     "hand_pose": BenchTask(
         make_env=_hand_pose,
         reference_episode_length=100.0,
         reference_label="MyoSuite myoHandPoseRandom-v0",
+        gym_id="curriculum_rl_tasks.hand_pose:curriculum_rl/HandPose-v0",
     ),
     "hand_reach": BenchTask(
         make_env=_hand_reach,
         reference_episode_length=100.0,
         reference_label="MyoSuite myoHandReachRandom-v0",
+        gym_id="curriculum_rl_tasks.hand_reach:curriculum_rl/HandReach-v0",
     ),
     "reorient": BenchTask(
         make_env=_reorient(),
         reference_episode_length=31.0,
         reference_label="MyoSuite myoChallengeDieReorientP1-v0",
         make_reference_env=_reorient("MYOSUITE_P1"),
+        gym_id="curriculum_rl_tasks.reorient:curriculum_rl/Reorient-v0",
     ),
     "pen": BenchTask(
         make_env=_pen(),
         reference_episode_length=20.9,
         reference_label="MyoSuite myoHandPenTwirlRandom-v0 (50-step horizon)",
         make_reference_env=_pen("MYOSUITE", 50),
+        gym_id="curriculum_rl_tasks.pen:curriculum_rl/Pen-v0",
     ),
 }
 
@@ -158,6 +173,28 @@ class EnvRunner:
             if done.any():
                 self.lengths.extend(result.episode["episode_length"][done].tolist())
                 env.reset(done)
+        return time.perf_counter() - start
+
+
+class GymRunner:
+    """Steps one gymnasium env with uniform random actions, resetting it at each episode end."""
+
+    def __init__(self, env: Any, rng: np.random.Generator) -> None:
+        self.env, self.rng = env, rng
+        self.lengths: list[float] = []
+        env.reset(seed=0)
+
+    def run(self, steps: int) -> float:
+        """Run ``steps`` env steps; return the seconds spent (resets included)."""
+        env = self.env
+        space = env.action_space
+        actions = self.rng.uniform(-1.0, 1.0, (steps, *space.shape)).astype(space.dtype)
+        start = time.perf_counter()
+        for action in actions:
+            _, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                self.lengths.append(info["episode"]["l"])
+                env.reset()
         return time.perf_counter() - start
 
 
@@ -254,6 +291,45 @@ def bench_task(name: str, task: BenchTask, n: int, args: argparse.Namespace) -> 
         )
 
 
+def bench_gym(name: str, task: BenchTask, args: argparse.Namespace) -> None:
+    """``--gym``: the task's gymnasium id, one env, against the raw physics of its own model."""
+    import gymnasium as gym
+
+    seg = args.segment
+    rounds = max(8, args.rounds * 16)  # as many env steps as the batched runs' at 16 envs
+    env = gym.make(task.gym_id)
+    batched = env.unwrapped.batched  # the one-env BatchedEnv behind it: its model and data
+    print(f"\n== {name}: gymnasium.make({task.gym_id.split(':')[-1]!r}), one env")
+    print(f"   {rounds} rounds of {seg} env steps + {seg} raw steps")
+    rng = np.random.default_rng(0)
+    runner = GymRunner(env, rng)
+    for _ in range(20):  # warm-up, and the episode length the raw runner resets with
+        runner.run(100)
+        if len(runner.lengths) >= 5:
+            break
+    period = round(float(np.mean(runner.lengths))) if runner.lengths else batched.max_episode_steps
+    pool = ThreadPool(1)
+    raw = RawRunner(batched, pool, period, rng)  # copies the data after a reset of it
+    runner = GymRunner(env, rng)
+    raw.run(10)
+    t_env = t_raw = 0.0
+    ratios = []
+    for _ in range(rounds):  # short alternating segments: load hits both alike
+        te, tr = runner.run(seg), raw.run(seg)
+        t_env, t_raw = t_env + te, t_raw + tr
+        ratios.append(tr / te)
+    env.close()
+    pool.close()
+    e, r = seg * rounds / t_env, seg * rounds / t_raw
+    q1, q3 = np.percentile(ratios, [25, 75])
+    print(f"{'env steps/s':>12} {'raw/fs':>10} {'ratio':>6} {'raw mj_step/s':>14}")
+    print(f"{e:>12.0f} {r:>10.0f} {e / r:>6.2f} {r * batched.frame_skip:>14.0f}")
+    print(f"per-round ratio quartiles {q1:.2f}-{q3:.2f}; raw state restored every {period} steps")
+    print(f"env time per step beyond the raw physics: {1e6 * (1.0 / e - 1.0 / r):.0f} us")
+    lengths = runner.lengths
+    print(f"mean random-action episode length ({len(lengths)} episodes): {np.mean(lengths):.2f}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--tasks", nargs="*", default=list(TASKS), choices=list(TASKS))
@@ -273,12 +349,20 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--threads", type=int, nargs="*", default=[1, 2])
     parser.add_argument("--ref-episodes", type=int, default=300)
+    parser.add_argument(
+        "--gym",
+        action="store_true",
+        help="each task's gymnasium id (gymnasium.make, one env) instead of the batched env",
+    )
     args = parser.parse_args(argv)
     # MuJoCo appends warnings to MUJOCO_LOG.TXT in the working directory: keep it out of the repo.
     os.chdir(tempfile.mkdtemp(prefix="env_throughput_"))
     print(f"python {sys.version.split()[0]}, mujoco {mujoco.__version__}, {os.cpu_count()} CPUs")
     start = time.perf_counter()
-    for n in args.num_envs:
+    if args.gym:
+        for name in args.tasks:
+            bench_gym(name, TASKS[name], args)
+    for n in [] if args.gym else args.num_envs:
         for name in args.tasks:
             bench_task(name, TASKS[name], n, args)
     print(f"\ntotal {time.perf_counter() - start:.0f} s")

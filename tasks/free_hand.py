@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 
 from curriculum_rl.envs.rendering import RendererCache
-from curriculum_rl.envs.rowops import row_norm
+from curriculum_rl.envs.rowops import any_true, column_stack, row_norm
 from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.hand_env import (
     NJ,
@@ -137,6 +137,15 @@ def scale(u: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     return np.where(low == high, low, low + (high - low) * u)
 
 
+def score_terms(
+    dist: np.ndarray, solved: np.ndarray, near: np.ndarray, far: np.ndarray, act_norm: np.ndarray
+) -> np.ndarray:
+    """``[..., 5]`` reward terms of both tasks, in their order: ``-dist``, bonus ``solved + near``,
+    penalty ``-far``, ``-act_norm``, ``solved``."""
+    bonus = solved + near.astype(np.float64)
+    return column_stack(-dist, bonus, -far.astype(np.float64), -act_norm, solved)
+
+
 class FreeHandEnv(HandTaskEnv):
     """``num_envs`` object-free MyoHand simulators stepped together (a ``BatchedEnv``).
 
@@ -177,6 +186,7 @@ class FreeHandEnv(HandTaskEnv):
         self._tip_site = scene.tip_site
         self._scratch: mujoco.MjData | None = None
         self._setup(n, params, config, seed, scene.model, self.obs_layout(config.observation))
+        self._site_xpos = [d.site_xpos for d in self.sim.datas]  # views, made once
 
     # ------------------------------------------------------------------------------ layout
 
@@ -262,8 +272,8 @@ class FreeHandEnv(HandTaskEnv):
         self._capture(i)
         self.error_norm[i] = row_norm(self._error(np.array([i])))[0]
 
-    def _reset_obs(self, idx: np.ndarray) -> None:
-        self._write_obs(idx, self._error(idx))
+    def _reset_obs(self, idx: Rows) -> None:
+        self._write_task_obs(idx, self._error(idx))
 
     def _gathers(self) -> bool:
         return self._proprio or self.needs_tips
@@ -274,36 +284,34 @@ class FreeHandEnv(HandTaskEnv):
             # Forces with the step's controls (mj_step2 recomputes them with the next ones).
             objects.read_muscles(m, d, self.muscle[i], after_step1=True)
         if self.needs_tips:
-            np.take(d.site_xpos, self._tip_site, axis=0, out=self._tips3[i])
+            np.take(self._site_xpos[i], self._tip_site, axis=0, out=self._tips3[i])
 
     def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
         err = self._error(sel)
         dist = row_norm(err)
         act_norm = self._act_norm(sel)
         terms, solved, failed = self._score(sel, dist, act_norm)
-        if unstable.any():  # an unstable step earns nothing (all terms 0)
+        if any_true(unstable):  # an unstable step earns nothing (all terms 0)
             terms[unstable] = 0.0
-            act_norm[unstable] = 0.0
-            dist[unstable] = self.error_norm[sel][unstable]  # keep the last finite error
-            solved &= ~unstable
+            act_norm = np.where(unstable, 0.0, act_norm)
+            dist = np.where(unstable, self.error_norm[sel], dist)  # keep the last finite error
+            solved = solved & ~unstable
         reward = self._finish_step(sel, terms, solved, act_norm, failed, unstable)
         self.error_norm[sel] = dist
         good, rows = self._stable_rows(sel, unstable)
-        self._write_obs(rows, err[good])
+        self._write_task_obs(rows, err[good])
         return reward
 
     def _episode_stats(self) -> dict[str, np.ndarray]:
         return {self.metric_names[1]: self.error_norm.copy(), "effort": self._effort()}
 
-    def _write_obs(self, rows: Rows, err: np.ndarray) -> None:
+    def _write_task_obs(self, rows: Rows, err: np.ndarray) -> None:
         """Observation rows of envs ``rows`` from the gathered state and their errors."""
-        lay, obs = self.layout, self.obs
-        self._write_hand(rows, "hand_qpos", None)
-        obs[rows, lay["hand_qvel_dt"]] = self.qvel[rows] * self.dt
-        for (name, _), value in zip(self.task_blocks, self._task_obs(rows), strict=True):
-            obs[rows, lay[name]] = value
-        obs[rows, lay[self.error_name]] = err
-        obs[rows, lay["act"]] = self.act[rows]
+        blocks = self._hand_blocks(rows, "hand_qpos", None)
+        blocks.append(self.qvel[rows] * self.dt)
+        blocks += self._task_obs(rows)
+        blocks += (err, self.act[rows])
+        self._write_obs(rows, blocks)
 
 
 _RENDERERS = RendererCache()

@@ -16,7 +16,8 @@ hand tasks:
 * ``step`` maps actions to muscle excitations, advances every running env ``frame_skip``
   substeps and hands the post-step state to the task's ``_advance``; an env whose episode ended
   is not stepped again until it is reset (same observation, zero reward, same flags and
-  statistics);
+  statistics); :meth:`~HandTaskEnv.step_in_place` does the same without building the
+  ``StepResult`` (the gymnasium view of one env uses it);
 * reward ``sum_k w_k r_k``, per-env weights from the episode's params; an unstable step (MuJoCo
   warning or non-finite state) earns nothing, ends the episode with ``terminated`` and
   ``unstable = 1`` and keeps the last finite observation (:meth:`~HandTaskEnv._stable_rows`);
@@ -29,6 +30,14 @@ A task supplies the scene and the hooks :meth:`~HandTaskEnv._reset_one`,
 :meth:`~HandTaskEnv._reset_obs`, :meth:`~HandTaskEnv._gather`, :meth:`~HandTaskEnv._advance`
 and :meth:`~HandTaskEnv._episode_stats` (and :meth:`~HandTaskEnv._physics` where stepping is
 not a plain ``mj_step``).
+
+The per-step hooks get their envs as :data:`Rows`: a slice (every env of a batch), an index
+array (some envs), or, for a one-env batch, the index ``0``, so that the env's quantities are
+numpy scalars and its rows 1-D views (numpy spends several times less on those than on one-row
+arrays; at one env that is most of the step besides the physics). The same code serves all
+three: blocks are taken along the last axes (``x[..., k]``, :mod:`curriculum_rl.envs.rowops`'
+last-axis reductions), never by the env axis, and results are written back by indexing with the
+rows (``a[sel] = v``), never through a view of ``a[sel]``.
 """
 
 from __future__ import annotations
@@ -46,7 +55,7 @@ from curriculum_rl.envs.mujoco_batch import (
     muscle_ctrl,
     spawn_generators,
 )
-from curriculum_rl.envs.rowops import row_dot, row_norm
+from curriculum_rl.envs.rowops import any_true, row_dot, row_norm
 from curriculum_rl_tasks import myohand
 
 NU = myohand.NUM_MUSCLES
@@ -56,8 +65,9 @@ OBSERVATIONS = ("joints", "proprio")
 # pulling) at the post-step state, in place of the hand's joint angles (and velocities).
 PROPRIO_HEAD = (("muscle_length", NU), ("muscle_velocity", NU), ("muscle_force", NU))
 
-# Env rows: a slice (all envs) or an index array.
-Rows = slice | np.ndarray
+# Env rows: a slice (all envs), an index array, or the index of the only env (see
+# HandTaskEnv.step_in_place).
+Rows = slice | np.ndarray | int
 
 
 def obs_layout(
@@ -182,6 +192,9 @@ class HandTaskEnv:
         self.frame_skip = config.frame_skip
         self.dt = config.frame_skip * model.opt.timestep
         self._proprio = config.observation == "proprio"
+        if self._proprio:  # _hand_blocks takes the muscle state as one block
+            head = [layout[name] for name, _ in PROPRIO_HEAD]
+            assert head == [slice(k * NU, (k + 1) * NU) for k in range(3)], head
         self._pending = self._check_params(params)
         self._constants_of: Any = None  # the params whose _build_constants _constants holds
         self._constants: Any = None
@@ -190,6 +203,10 @@ class HandTaskEnv:
         self.weights = np.zeros((n, nterms))
         # Episode progress.
         self._every_env = np.arange(n)
+        # How step addresses all envs: one env by its index, so that its per-env quantities are
+        # scalars and its rows 1-D views (numpy does far less per operation on those); a batch
+        # by a slice. The task code is written for either (``...``, last-axis reductions).
+        self._all_rows: int | slice = 0 if n == 1 else slice(None)
         self.counter = np.zeros(n, dtype=np.int64)
         self.episode_return = np.zeros(n)
         self.solved_steps = np.zeros(n)
@@ -227,16 +244,30 @@ class HandTaskEnv:
             self.params[i] = self._pending
             self._clear_episode(i)
             self._reset_one(i, self._pending)
-        if idx.size:
-            self._reset_obs(idx)
+        if idx.size:  # all envs: as step addresses them (one env by its index)
+            self._reset_obs(self._all_rows if mask is None else idx)
         return self.obs.copy()
 
     def step(self, action: np.ndarray) -> StepResult:
         """Advance every running env by one control step (``frame_skip`` physics substeps)."""
+        reward = self.step_in_place(action)
+        return StepResult(
+            self.obs.copy(),
+            reward,
+            self.terminated.copy(),
+            self.truncated.copy(),
+            self.episode_stats(),
+        )
+
+    def step_in_place(self, action: np.ndarray) -> np.ndarray:
+        """:meth:`step` without its result: return the rewards and leave the observations and
+        flags in :attr:`obs`, :attr:`terminated` and :attr:`truncated` (until the next step or
+        reset); :meth:`episode_stats` gives the statistics."""
         n = self.num_envs
         muscle_ctrl(np.asarray(action).reshape(n, NU), self.config.action_mapping, out=self._ctrl)
-        if not self.done.any():  # the usual case: plain slices, no index copies
-            idx, sel = self._every_env, slice(None)
+        # count_nonzero rather than any(): no Python-level wrapper (see rowops)
+        if not np.count_nonzero(self.done):  # the usual case: no index copies
+            idx, sel = self._every_env, self._all_rows
         else:
             idx = sel = (~self.done).nonzero()[0]
         reward = np.zeros(n, dtype=np.float32)
@@ -244,16 +275,17 @@ class HandTaskEnv:
             unstable = self._physics(idx, sel)
             self.counter[sel] += 1
             reward[sel] = self._advance(sel, unstable)
-        episode = {
+        return reward
+
+    def episode_stats(self) -> dict[str, np.ndarray]:
+        """The episode statistics :meth:`step` reports (``StepResult.episode``), as of now."""
+        return {
             EPISODE_RETURN: self.episode_return.copy(),
             EPISODE_LENGTH: self.counter.astype(np.float64),
             UNSTABLE: self.ep_unstable.copy(),
             "solved_fraction": self.solved_steps / self.max_episode_steps,
             **self._episode_stats(),
         }
-        return StepResult(
-            self.obs.copy(), reward, self.terminated.copy(), self.truncated.copy(), episode
-        )
 
     def close(self) -> None:
         """Stop the physics threads."""
@@ -276,8 +308,8 @@ class HandTaskEnv:
         bookkeeping is already cleared)."""
         raise NotImplementedError
 
-    def _reset_obs(self, idx: np.ndarray) -> None:
-        """Write the observation rows of the envs ``idx`` just reset."""
+    def _reset_obs(self, idx: Rows) -> None:
+        """Write the observation rows of the envs ``idx`` just reset (as :attr:`Rows`)."""
         raise NotImplementedError
 
     def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -370,7 +402,8 @@ class HandTaskEnv:
         self.solved_steps[sel] += solved
         self.effort_sum[sel] += act_norm
         terminated = failed | unstable
-        truncated = (self.counter[sel] >= self.max_episode_steps) & ~terminated
+        # ``a > b`` of booleans is ``a & ~b``, in one operation
+        truncated = (self.counter[sel] >= self.max_episode_steps) > terminated
         self.terminated[sel] = terminated
         self.truncated[sel] = truncated
         self.done[sel] = terminated | truncated
@@ -381,7 +414,7 @@ class HandTaskEnv:
         """``(good, rows)``: which of the stepped envs ``sel`` get a new observation (an unstable
         env keeps its previous, finite one) -- ``good`` indexes arrays over ``sel``, ``rows``
         the envs."""
-        if unstable.any():
+        if any_true(unstable):
             good = ~unstable
             return good, np.arange(self.num_envs)[sel][good]
         return slice(None), sel
@@ -390,23 +423,31 @@ class HandTaskEnv:
         """Mean ``||act|| / 39`` over each episode's steps so far."""
         return self.effort_sum / np.maximum(self.counter, 1)
 
-    def _write_hand(self, rows: Rows, joints: str, velocities: str | None) -> None:
-        """The observation's hand head: joint angles (and velocities x dt) or muscle state.
+    def _write_obs(self, rows: Rows, blocks: list[np.ndarray]) -> None:
+        """Write the observation rows of envs ``rows`` as the concatenation of ``blocks``
+        (``[..., k]`` each, in layout order): one numpy call for the whole row."""
+        if isinstance(rows, np.ndarray):  # an index array: through a buffer
+            self.obs[rows] = np.concatenate(blocks, axis=-1, dtype=np.float32)
+        else:
+            np.concatenate(blocks, axis=-1, out=self.obs[rows])
+
+    def _hand_blocks(self, rows: Rows, joints: str, velocities: str | None) -> list[np.ndarray]:
+        """The observation's hand head of envs ``rows``, as blocks for :meth:`_write_obs`:
+        joint angles (and velocities x dt) or muscle state.
 
         ``joints``/``velocities`` name the layout entries of the ``joints`` variant; their
         sizes say how many of the first hand joints they hold.
         """
-        lay, obs = self.layout, self.obs
-        if self._proprio:
-            obs[rows, lay["muscle_length"]] = self.muscle[rows, 0]
-            obs[rows, lay["muscle_velocity"]] = self.muscle[rows, 1]
-            obs[rows, lay["muscle_force"]] = self.muscle[rows, 2]
-            return
+        lay = self.layout
+        if self._proprio:  # lengths, velocities, forces: consecutive blocks, as in self.muscle
+            muscle = self.muscle[rows]
+            return [muscle.reshape(muscle.shape[:-2] + (3 * NU,))]
         s = lay[joints]
-        obs[rows, s] = self.qpos[rows, : s.stop - s.start]
+        blocks = [self.qpos[rows, : s.stop - s.start]]
         if velocities is not None:
             s = lay[velocities]
-            obs[rows, s] = self.qvel[rows, : s.stop - s.start] * self.dt
+            blocks.append(self.qvel[rows, : s.stop - s.start] * self.dt)
+        return blocks
 
     def _hand_record(self) -> dict[str, np.ndarray]:
         return {

@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from curriculum_rl.envs.rendering import RendererCache
+from curriculum_rl.envs.rowops import any_true
 from curriculum_rl_tasks import objects
 from curriculum_rl_tasks.hand_env import PROPRIO_HEAD as PROPRIO_HEAD
 from curriculum_rl_tasks.hand_env import HandEnvConfig, HandTaskEnv, Rows
@@ -187,7 +188,7 @@ class ObjectTaskEnv(HandTaskEnv):
     def _build_constants(self, params: Any) -> np.ndarray:
         return np.array(params.weights, dtype=np.float64)  # the reward weights
 
-    def _reset_obs(self, idx: np.ndarray) -> None:
+    def _reset_obs(self, idx: Rows) -> None:
         self._commit(idx, self._observe(idx))
 
     def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -197,13 +198,13 @@ class ObjectTaskEnv(HandTaskEnv):
 
     def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
         terms, solved, dropped, act_norm, context = self._evaluate(sel)
-        if unstable.any():  # an unstable step earns nothing (all terms 0)
+        if any_true(unstable):  # an unstable step earns nothing (all terms 0)
             terms[unstable] = 0.0
             solved = solved & ~unstable
-            act_norm[unstable] = 0.0
+            act_norm = np.where(unstable, 0.0, act_norm)
         reward = self._finish_step(sel, terms, solved, act_norm, dropped, unstable)
         good, rows = self._stable_rows(sel, unstable)
-        self._commit(rows, tuple(c[good] for c in context))
+        self._commit(rows, context if isinstance(good, slice) else tuple(c[good] for c in context))
         return reward
 
     def _episode_stats(self) -> dict[str, np.ndarray]:

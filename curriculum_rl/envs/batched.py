@@ -77,6 +77,26 @@ class BatchedEnv(Protocol):
         """Release simulator resources (threads, models)."""
 
 
+@runtime_checkable
+class InPlaceStepEnv(Protocol):
+    """Optional: a :class:`BatchedEnv` that can step without building a :class:`StepResult`.
+
+    The gymnasium view of one env uses it: at one env the result's copies and statistics are a
+    noticeable share of a step, and it needs the statistics only when an episode ends.
+    """
+
+    obs: np.ndarray  # [N, obs_dim] float32, what StepResult.observation would copy
+    terminated: np.ndarray  # [N] bool
+    truncated: np.ndarray  # [N] bool
+
+    def step_in_place(self, action: np.ndarray) -> np.ndarray:
+        """``step`` returning only the rewards ``[N]``; the rest stays in the attributes above
+        (valid until the next step or reset)."""
+
+    def episode_stats(self) -> dict[str, np.ndarray]:
+        """``StepResult.episode`` as of the last step."""
+
+
 CONDITION = "condition"
 
 

@@ -5,6 +5,9 @@ batched env, ``gymnasium.make_vec(id, num_envs=N)``, stepped together as the tra
 The task's ``info`` stays lean: per-episode statistics appear only on the step that ends the
 episode (under ``info["episode"]``, with gymnasium's ``RecordEpisodeStatistics`` keys ``r``,
 ``l``, ``t`` besides the task's own, so Monitor-style tools read them), never per-step dicts.
+:class:`GymTaskEnv` steps a batched env that offers it (the MyoHand tasks) through
+:class:`~curriculum_rl.envs.batched.InPlaceStepEnv`: no ``StepResult`` copies, statistics built
+only when an episode ends.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from curriculum_rl.envs.batched import BatchedEnv
+from curriculum_rl.envs.batched import BatchedEnv, InPlaceStepEnv
 
 
 class GymTaskEnv(gym.Env):
@@ -37,6 +40,7 @@ class GymTaskEnv(gym.Env):
         render_mode: str | None = None,
     ) -> None:
         self.batched = make_batched(1)
+        self._in_place = isinstance(self.batched, InPlaceStepEnv)
         self._render_fn = render_fn
         self.render_mode = render_mode
         n_obs, n_act = self.batched.observation_size, self.batched.action_size
@@ -59,18 +63,29 @@ class GymTaskEnv(gym.Env):
         return self.batched.reset()[0], {}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        result = self.batched.step(np.asarray(action, dtype=np.float32).reshape(1, -1))
-        terminated, truncated = bool(result.terminated[0]), bool(result.truncated[0])
+        batched = self.batched
+        action = np.asarray(action, dtype=np.float32).reshape(1, -1)
+        if self._in_place:  # no StepResult: no batch copies, statistics only at episode ends
+            reward = float(batched.step_in_place(action)[0])
+            terminated, truncated = bool(batched.terminated[0]), bool(batched.truncated[0])
+            obs = batched.obs[0].copy()
+            if not (terminated or truncated):
+                return obs, reward, False, False, {}
+            episode = batched.episode_stats()
+        else:
+            result = batched.step(action)
+            terminated, truncated = bool(result.terminated[0]), bool(result.truncated[0])
+            obs, reward, episode = result.observation[0], float(result.reward[0]), result.episode
         info: dict[str, Any] = {}
         if terminated or truncated:
-            stats = {k: float(v[0]) for k, v in result.episode.items()}
+            stats = {k: float(v[0]) for k, v in episode.items()}
             stats.update(
                 r=stats["episode_return"],
                 l=int(stats["episode_length"]),
                 t=round(time.perf_counter() - self._episode_start, 6),
             )
             info["episode"] = stats
-        return result.observation[0], float(result.reward[0]), terminated, truncated, info
+        return obs, reward, terminated, truncated, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array" or self._render_fn is None:

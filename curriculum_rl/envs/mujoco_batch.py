@@ -70,22 +70,29 @@ def muscle_ctrl(
     Returns:
         The excitations (``out`` if given).
     """
-    # minimum/maximum rather than np.clip: the same values, without clip's Python-level wrapper
-    # (see curriculum_rl.envs.rowops on why that matters after the physics).
-    a = np.minimum(action, 1.0, out=out, dtype=np.float64)
-    np.maximum(a, -1.0, out=a)
+    # A float64 copy first, minimum/maximum rather than np.clip, and 0-d array constants rather
+    # than Python floats: the same values, with less of numpy's casting, Python-level wrapping
+    # and scalar conversion, which is most of the cost on one env's 39 values (see rowops).
+    a = np.empty(np.shape(action)) if out is None else out
+    a[...] = action
+    np.minimum(a, _ONE, out=a)
+    np.maximum(a, _MINUS_ONE, out=a)
     if mapping == "sigmoid":
-        a -= 0.5
-        a *= -5.0
+        np.subtract(a, _HALF, out=a)
+        np.multiply(a, _MINUS_FIVE, out=a)
         np.exp(a, out=a)
-        a += 1.0
-        np.reciprocal(a, out=a)
+        np.add(a, _ONE, out=a)
+        np.divide(_ONE, a, out=a)  # np.reciprocal's value, through a faster loop
     elif mapping == "linear":
-        a += 1.0
-        a *= 0.5
+        np.add(a, _ONE, out=a)
+        np.multiply(a, _HALF, out=a)
     else:
         raise ValueError(f"unknown muscle action mapping {mapping!r}; use {MUSCLE_ACTION_MAPPINGS}")
     return a
+
+
+_ONE, _MINUS_ONE, _HALF, _MINUS_FIVE = (np.array(v) for v in (1.0, -1.0, 0.5, -5.0))
+_SUM = np.add.reduce  # ndarray.sum without its Python-level wrapper
 
 
 def spawn_generators(seed: int, n: int) -> list[np.random.Generator]:
@@ -213,6 +220,8 @@ class MujocoBatch:
         for i in range(num_envs):
             self.capture(i)
         self._all = list(range(num_envs))
+        self._rows = list(self.state)  # row views, made once
+        self._timestep = float(m.opt.timestep)
         self._ctrl: np.ndarray | None = None
         self._nstep = 1
         self._split = False
@@ -289,14 +298,16 @@ class MujocoBatch:
             rows = np.asarray(indices, dtype=np.intp)
             order = rows.tolist()
         self._ctrl, self._nstep, self._after, self._split = ctrl, int(nstep), after_step, split
-        self._min_advance = (nstep - 0.5) * self.base_model.opt.timestep
+        self._min_advance = (nstep - 0.5) * self._timestep
         bad = self._bad
-        bad[:] = False
+        bad.fill(False)
         self.pool.map(self._step_one, order)
         self._ctrl = self._after = None
         # A NaN or inf anywhere makes the sum non-finite; only then are rows told apart.
-        if check_finite and not math.isfinite(self.state[rows].sum()):
-            bad[rows] |= ~np.isfinite(self.state[rows].sum(1))
+        if check_finite:
+            stepped = self.state if order is self._all else self.state[rows]
+            if not math.isfinite(_SUM(stepped, None)):
+                bad[rows] |= ~np.isfinite(stepped.sum(1))
         return bad.copy()
 
     def _step_one(self, i: int) -> None:
@@ -312,7 +323,7 @@ class MujocoBatch:
             mujoco.mj_step1(m, d)
         else:
             mujoco.mj_step(m, d, self._nstep)
-        mujoco.mj_getState(m, d, self.state[i], GATHERED_STATE)
+        mujoco.mj_getState(m, d, self._rows[i], GATHERED_STATE)
         # MuJoCo resets the data (time 0) on an instability; an env that started at time 0
         # (its episode's first step) is judged by its warning counters instead.
         if d.time < t0 + self._min_advance or (t0 == 0.0 and is_unstable(d, check_finite=False)):

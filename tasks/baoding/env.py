@@ -43,7 +43,7 @@ import numpy as np
 
 from curriculum_rl.envs.batched import CONDITION
 from curriculum_rl.envs.mujoco_batch import muscle_ctrl
-from curriculum_rl.envs.rowops import column_stack, rotate_rows_each, row_norm
+from curriculum_rl.envs.rowops import any_true, column_stack, rotate_rows_each, row_norm
 from curriculum_rl_tasks import myohand, objects
 from curriculum_rl_tasks.baoding import model as scene_lib
 from curriculum_rl_tasks.baoding.params import (
@@ -81,7 +81,6 @@ _FINGER_FLEXION_JOINTS = np.array([7, 9, 10, 11, 13, 14, 15, 17, 18, 19, 21, 22]
 _TASK_CODE = {"hold": HOLD, "cw": CW, "ccw": CCW}
 # Reward terms, in the order of BaodingEnv.terms and of the params' weight_* fields.
 REWARD_TERMS = ("pos_dist_1", "pos_dist_2", "alive", "solved", "act_reg")
-_ZERO_COUNTER = np.zeros(1, dtype=np.int64)
 # Layout of the per-reset vector of uniforms.
 _U_TASK, _U_RSI, _U_PHASE, _U_OVERLAP, _U_ANGLE, _U_XR, _U_YR, _U_PERIOD = range(8)
 _U_MASS, _U_RADIUS, _U_FRICTION = 8, 10, 12
@@ -145,12 +144,22 @@ class BaodingEnv(HandTaskEnv):
         self._rsi_ctrl = muscle_ctrl(np.zeros(NU), cfg.action_mapping)
         # Ball physics currently in each model: radius, mass, friction (3), per ball.
         self.ball_physics = np.tile(self._nominal_ball(), (n, 2, 1))
+        # This step's targets in the trapezium frame, and each episode's whole target path
+        # (control steps 0 .. episode_steps, drawn at reset): a step only picks its row.
+        self.target_local = np.zeros((n, 2, 3))
+        self._target_rows = self.target_local.reshape(n, 6)  # a view
+        steps = self.max_episode_steps + 1
+        self._target_path = np.zeros((n * steps, 6))  # env i's step c: row i * steps + c
+        self._path_start = np.arange(n, dtype=np.int64) * steps
+        self._path_steps = np.arange(steps, dtype=np.int64)
         # Post-step buffers filled by the physics workers (besides qpos, qvel, act, muscle).
-        self.target_local = np.zeros((n, 2, 3))  # this step's targets in the trapezium frame
         self.trap_pos = np.zeros((n, 3))  # post-step pose of the targets' frame
         self.trap_mat = np.zeros((n, 9))
-        self._b_qpos = [slice(a, a + 3) for a in self.scene.ball_qpos]
-        self._b_qvel = [slice(a, a + 3) for a in self.scene.ball_qvel]
+        trap = self.scene.trapezium
+        self._trap_views = [(d.xpos[trap], d.xmat[trap]) for d in self.sim.datas]
+        # [n, 2, 3] views of both balls' positions and velocities in the gathered state.
+        self._balls = _two_rows(self.qpos, self.scene.ball_qpos)
+        self._ball_vel = _two_rows(self.qvel, self.scene.ball_qvel)
 
     # --------------------------------------------------------------- RecordableEnv (optional)
 
@@ -174,7 +183,8 @@ class BaodingEnv(HandTaskEnv):
 
     def _physics(self, idx: np.ndarray, sel: Rows) -> np.ndarray:
         # This step's targets: counter before the increment (plus the RSI step's lead).
-        self._place_targets(sel, self.counter[sel] + self.target_lead[sel])
+        steps = self.counter[sel] + self.target_lead[sel]
+        self._target_rows[sel] = self._target_path[self._path_start[sel] + steps]
         return super()._physics(idx, sel)
 
     def _episode_stats(self) -> dict[str, np.ndarray]:
@@ -243,7 +253,7 @@ class BaodingEnv(HandTaskEnv):
         q[_THUMB_NOISE_JOINTS] += math.radians(10.0) * n * thumb_noise
         q[_FINGER_FLEXION_JOINTS] += math.radians(30.0) * n * finger_noise
         d.qpos[:NJ] = q
-        self._place_targets(np.array([i]), _ZERO_COUNTER)
+        self._place_target_path(i)
         self.target_lead[i] = 0
         if relocate and reference_rsi:
             self._rsi_zero_step(i, m, d)
@@ -296,18 +306,22 @@ class BaodingEnv(HandTaskEnv):
         trap = self.scene.trapezium
         return d.xpos[trap] + self.target_local[i] @ d.xmat[trap].reshape(3, 3).T
 
-    def _place_targets(self, idx: Rows, counter: np.ndarray) -> None:
-        """Set the targets (trapezium frame) of envs ``idx`` for control-step ``counter``."""
-        omega = self.omega[idx]
-        theta = np.empty((omega.size, 2))
+    def _place_target_path(self, i: int) -> None:
+        """Draw env ``i``'s target path for its episode (the trapezium frame, control steps 0 ..
+        ``episode_steps``: ``scene_lib.target_local`` of the angles) and set step 0's targets."""
+        steps = self._path_steps
+        theta = np.empty((steps.size, 2))
         theta1 = theta[:, 0]
-        np.multiply(omega, counter, out=theta1)
+        np.multiply(self.omega[i : i + 1], steps, out=theta1)
         theta1 *= self.dt
-        theta1 += self.theta0[idx]
+        theta1 += self.theta0[i]
         np.subtract(theta1, math.pi, out=theta[:, 1])
-        self.target_local[idx] = scene_lib.target_local(
-            theta, self.x_radius[idx, None], self.y_radius[idx, None]
-        )
+        start = self._path_start[i]
+        path = self._target_path[start : start + steps.size].reshape(-1, 2, 3)
+        path[:, :, 0] = self.x_radius[i] * np.cos(theta) + scene_lib.TARGET_CENTER[0]
+        path[:, :, 1] = self.y_radius[i] * np.sin(theta) + scene_lib.TARGET_CENTER[1]
+        path[:, :, 2] = scene_lib.TARGET_Z
+        self.target_local[i] = path[0]
 
     def sync_target_sites(self, i: int) -> mujoco.MjModel:
         """Write env ``i``'s current targets into its model's target sites (e.g. to render it).
@@ -327,67 +341,65 @@ class BaodingEnv(HandTaskEnv):
         state, which the split step leaves computed."""
         if self._proprio:
             objects.read_muscles(m, d, self.muscle[i], after_step1=True)
-        trap = self.scene.trapezium
-        self.trap_pos[i] = d.xpos[trap]
-        self.trap_mat[i] = d.xmat[trap]
+        xpos, xmat = self._trap_views[i]
+        self.trap_pos[i] = xpos
+        self.trap_mat[i] = xmat
 
     def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
         """Reward, termination, episode bookkeeping and observations of the stepped envs ``sel``."""
-        ball1 = self.qpos[sel, self._b_qpos[0]]
-        ball2 = self.qpos[sel, self._b_qpos[1]]
+        balls = self._balls[sel]
         targets = self._targets_world(sel)
-        err1 = targets[:, 0] - ball1
-        err2 = targets[:, 1] - ball2
-        d1 = row_norm(err1)
-        d2 = row_norm(err2)
-        drop = self.drop_threshold[sel]
-        fallen = (ball1[:, 2] < drop) | (ball2[:, 2] < drop)
-        eps = self.success_radius[sel]
-        solved = (d1 < eps) & (d2 < eps) & ~fallen
+        err = targets - balls  # [..., 2, 3]
+        dist = row_norm(err)  # [..., 2]
+        low = balls[..., 2] < self.drop_threshold[sel, None]
+        fallen = low[..., 0] | low[..., 1]
+        close = dist < self.success_radius[sel, None]
+        solved = close[..., 0] & close[..., 1] & ~fallen
         act_norm = self._act_norm(sel)
-        if unstable.any():  # an unstable step earns nothing (all terms 0)
-            d1[unstable] = d2[unstable] = act_norm[unstable] = 0.0
+        if any_true(unstable):  # an unstable step earns nothing (all terms 0)
+            dist[unstable] = 0.0
+            act_norm = np.where(unstable, 0.0, act_norm)
             fallen = fallen | unstable
-            solved &= ~unstable
-        terms = column_stack(-d1, -d2, ~fallen, solved, -act_norm)
+            solved = solved & ~unstable
+        terms = column_stack(-dist[..., 0], -dist[..., 1], ~fallen, solved, -act_norm)
         reward = self._finish_step(sel, terms, solved, act_norm, fallen, unstable)
-
         # Observations; an unstable env keeps its previous (finite) one.
         good, rows = self._stable_rows(sel, unstable)
-        lay, obs = self.layout, self.obs
-        self._write_hand(rows, "hand_qpos", None)
-        obs[rows, lay["ball1_pos"]] = ball1[good]
-        obs[rows, lay["ball1_vel_dt"]] = self.qvel[rows, self._b_qvel[0]] * self.dt
-        obs[rows, lay["ball2_pos"]] = ball2[good]
-        obs[rows, lay["ball2_vel_dt"]] = self.qvel[rows, self._b_qvel[1]] * self.dt
-        obs[rows, lay["target1_pos"]] = targets[good, 0]
-        obs[rows, lay["target2_pos"]] = targets[good, 1]
-        obs[rows, lay["target1_err"]] = err1[good]
-        obs[rows, lay["target2_err"]] = err2[good]
-        obs[rows, lay["act"]] = self.act[rows]
+        self._write_ball_obs(rows, balls[good], targets[good], err[good])
         return reward
 
     def _targets_world(self, sel: Rows) -> np.ndarray:
-        """``[n, 2, 3]`` world target positions from the gathered trapezium poses."""
-        rot = self.trap_mat[sel].reshape(-1, 3, 3)
+        """``[..., 2, 3]`` world target positions from the gathered trapezium poses."""
+        mat = self.trap_mat[sel]
+        rot = mat.reshape(mat.shape[:-1] + (3, 3))
         return self.trap_pos[sel, None, :] + rotate_rows_each(self.target_local[sel], rot)
 
-    def _reset_obs(self, idx: np.ndarray) -> None:
+    def _reset_obs(self, idx: Rows) -> None:
         """Observation rows of envs ``idx`` from the gathered state (used at reset)."""
-        lay, obs = self.layout, self.obs
-        ball1 = self.qpos[idx, self._b_qpos[0]]
-        ball2 = self.qpos[idx, self._b_qpos[1]]
+        balls = self._balls[idx]
         targets = self._targets_world(idx)
-        self._write_hand(idx, "hand_qpos", None)
-        obs[idx, lay["ball1_pos"]] = ball1
-        obs[idx, lay["ball1_vel_dt"]] = self.qvel[idx, self._b_qvel[0]] * self.dt
-        obs[idx, lay["ball2_pos"]] = ball2
-        obs[idx, lay["ball2_vel_dt"]] = self.qvel[idx, self._b_qvel[1]] * self.dt
-        obs[idx, lay["target1_pos"]] = targets[:, 0]
-        obs[idx, lay["target2_pos"]] = targets[:, 1]
-        obs[idx, lay["target1_err"]] = targets[:, 0] - ball1
-        obs[idx, lay["target2_err"]] = targets[:, 1] - ball2
-        obs[idx, lay["act"]] = self.act[idx]
+        self._write_ball_obs(idx, balls, targets, targets - balls)
+
+    def _write_ball_obs(
+        self, rows: Rows, balls: np.ndarray, targets: np.ndarray, err: np.ndarray
+    ) -> None:
+        """Observation rows of envs ``rows`` from their balls, targets and errors (``[..., 2,
+        3]`` each) and the gathered state."""
+        vel_dt = self._ball_vel[rows] * self.dt
+        blocks = self._hand_blocks(rows, "hand_qpos", None)
+        blocks += (balls[..., 0, :], vel_dt[..., 0, :], balls[..., 1, :], vel_dt[..., 1, :])
+        blocks += (targets[..., 0, :], targets[..., 1, :], err[..., 0, :], err[..., 1, :])
+        blocks.append(self.act[rows])
+        self._write_obs(rows, blocks)
+
+
+def _two_rows(state: np.ndarray, starts: tuple[int, int] | list[int]) -> np.ndarray:
+    """A read-only ``[n, 2, 3]`` view of ``state[:, s : s + 3]`` for both ``starts``."""
+    first, second = (int(a) for a in starts)
+    assert second > first
+    strides = (state.strides[0], (second - first) * state.itemsize, state.itemsize)
+    view = state[:, first:]
+    return np.lib.stride_tricks.as_strided(view, (len(state), 2, 3), strides, writeable=False)
 
 
 def make_env(

@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from curriculum_rl.envs.rowops import column_stack
-from curriculum_rl_tasks.free_hand import NJ, FreeHandEnv, scale
+from curriculum_rl_tasks.free_hand import NJ, FreeHandEnv, scale, score_terms
+from curriculum_rl_tasks.hand_env import Rows
 from curriculum_rl_tasks.hand_pose.model import compile_hand_pose
 from curriculum_rl_tasks.hand_pose.params import (
     ASL_HIGH,
@@ -116,17 +116,16 @@ class HandPoseEnv(FreeHandEnv):
         )  # fmt: skip
         return init
 
-    def _error(self, sel: slice | np.ndarray) -> np.ndarray:
+    def _error(self, sel: Rows) -> np.ndarray:
         return self.target[sel] - self.qpos[sel]
 
     def _score(
-        self, sel: slice | np.ndarray, dist: np.ndarray, act_norm: np.ndarray
+        self, sel: Rows, dist: np.ndarray, act_norm: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         solved = dist < self.threshold[sel]
         far = dist > self.far_threshold[sel]
-        bonus = solved + (dist < self.bonus_threshold[sel]).astype(np.float64)
-        terms = column_stack(-dist, bonus, -far.astype(np.float64), -act_norm, solved)
-        return terms, solved, far
+        near = dist < self.bonus_threshold[sel]
+        return score_terms(dist, solved, near, far, act_norm), solved, far
 
     def _target_tips(self, i: int) -> np.ndarray:
         # As MyoSuite: the fingertips of the target pose.

@@ -28,8 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from curriculum_rl.envs.rowops import column_stack
-from curriculum_rl_tasks.free_hand import NTIP, FreeHandEnv, scale
+from curriculum_rl_tasks.free_hand import NTIP, FreeHandEnv, scale, score_terms
+from curriculum_rl_tasks.hand_env import Rows
 from curriculum_rl_tasks.hand_reach.model import compile_hand_reach
 from curriculum_rl_tasks.hand_reach.params import (
     MYOSUITE,
@@ -99,19 +99,18 @@ class HandReachEnv(FreeHandEnv):
         )  # fmt: skip
         return self._rest
 
-    def _error(self, sel: slice | np.ndarray) -> np.ndarray:
+    def _error(self, sel: Rows) -> np.ndarray:
         return self.target[sel] - self.tips[sel]
 
     def _score(
-        self, sel: slice | np.ndarray, dist: np.ndarray, act_norm: np.ndarray
+        self, sel: Rows, dist: np.ndarray, act_norm: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         solved = dist < self.threshold[sel]
         far = (dist > self.far_threshold[sel]) & (self.counter[sel] >= self.far_check_step[sel])
-        bonus = solved + (dist < self.bonus_threshold[sel]).astype(np.float64)
-        terms = column_stack(-dist, bonus, -far.astype(np.float64), -act_norm, solved)
-        return terms, solved, far
+        near = dist < self.bonus_threshold[sel]
+        return score_terms(dist, solved, near, far, act_norm), solved, far
 
-    def _task_obs(self, rows: slice | np.ndarray) -> tuple[np.ndarray, ...]:
+    def _task_obs(self, rows: Rows) -> tuple[np.ndarray, ...]:
         return (self.tips[rows],)
 
     def _target_tips(self, i: int) -> np.ndarray:

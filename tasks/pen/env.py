@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from curriculum_rl.envs.rowops import row_dot, row_norm
+from curriculum_rl.envs.rowops import column_stack, row_dot, row_norm
 from curriculum_rl_tasks import objects
 from curriculum_rl_tasks.hand_env import NJ, NU, PROPRIO_HEAD, Rows, obs_layout
 from curriculum_rl_tasks.object_env import Evaluation, ObjectTaskEnv
@@ -65,7 +65,10 @@ OBS_SIZE = {name: layout["act"].stop for name, layout in OBS_LAYOUT.items()}
 # Layout of the per-reset vector of uniforms.
 _U_GOAL_ROT, _U_RSI, _U_RSI_DIST = 0, 2, 3
 _U_COUNT = 4
-_T = {name: k for k, name in enumerate(REWARD_TERMS)}
+assert REWARD_TERMS == (  # the order PenEnv._evaluate stacks them in
+    "pos_align", "rot_align", "pos_align_diff", "rot_align_diff", "alive", "act_reg", "drop",
+    "bonus", "solved",
+)  # fmt: skip
 
 
 class PenEnv(ObjectTaskEnv):
@@ -174,29 +177,27 @@ class PenEnv(ObjectTaskEnv):
         dropped = pos_dist > self.drop_threshold[sel]
         solved = (cos > self.solved_cosine[sel]) & ~dropped
         act_norm = self._act_norm(sel)
-        terms = np.empty((pos_dist.size, len(REWARD_TERMS)))
-        terms[:, _T["pos_align"]] = -pos_dist
-        terms[:, _T["rot_align"]] = cos
-        terms[:, _T["pos_align_diff"]] = self.pos_dist[sel] - pos_dist
-        terms[:, _T["rot_align_diff"]] = cos - self.rot_cos[sel]
-        terms[:, _T["alive"]] = ~dropped
-        terms[:, _T["act_reg"]] = -act_norm
-        terms[:, _T["drop"]] = -dropped.astype(float)
-        terms[:, _T["bonus"]] = ((cos > 0.9).astype(float) + 5.0 * (cos > 0.95)) * ~dropped
-        terms[:, _T["solved"]] = solved
+        alive = ~dropped
+        bonus = ((cos > 0.9).astype(float) + 5.0 * (cos > 0.95)) * alive
+        terms = column_stack(  # in REWARD_TERMS order
+            -pos_dist,
+            cos,
+            self.pos_dist[sel] - pos_dist,
+            cos - self.rot_cos[sel],
+            alive,
+            -act_norm,
+            -dropped.astype(float),
+            bonus,
+            solved,
+        )
         return terms, solved, dropped, act_norm, context
 
     def _commit(self, rows: Rows, context: tuple[np.ndarray, ...]) -> None:
         pos, axis, goal_axis, pos_err, rot_err, pos_dist, cos = context
-        lay, obs = self.layout, self.obs
-        self._write_hand(rows, "hand_qpos", None)
-        obs[rows, lay["obj_pos"]] = pos
-        obs[rows, lay["obj_vel_dt"]] = self.qvel[rows, self._obj_v] * self.dt
-        obs[rows, lay["obj_rot"]] = axis
-        obs[rows, lay["obj_des_rot"]] = goal_axis
-        obs[rows, lay["obj_err_pos"]] = pos_err
-        obs[rows, lay["obj_err_rot"]] = rot_err
-        obs[rows, lay["act"]] = self.act[rows]
+        blocks = self._hand_blocks(rows, "hand_qpos", None)
+        blocks += (pos, self.qvel[rows, self._obj_v] * self.dt, axis, goal_axis, pos_err, rot_err)
+        blocks.append(self.act[rows])
+        self._write_obs(rows, blocks)
         self.pos_dist[rows] = pos_dist
         self.rot_cos[rows] = cos
 

@@ -45,7 +45,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from curriculum_rl.envs.rowops import row_norm
+from curriculum_rl.envs.rowops import column_stack, row_norm
 from curriculum_rl_tasks import objects
 from curriculum_rl_tasks.hand_env import NJ, NU, PROPRIO_HEAD, Rows, obs_layout
 from curriculum_rl_tasks.object_env import Evaluation, ObjectTaskEnv
@@ -75,7 +75,10 @@ OBS_SIZE = {name: layout["act"].stop for name, layout in OBS_LAYOUT.items()}
 # Layout of the per-reset vector of uniforms.
 _U_GOAL_POS, _U_GOAL_ROT, _U_RSI, _U_RSI_DIST, _U_SIZE, _U_MASS, _U_FRICTION = 0, 3, 6, 7, 8, 9, 10
 _U_COUNT = 13
-_T = {name: k for k, name in enumerate(REWARD_TERMS)}
+assert REWARD_TERMS == (  # the order ReorientEnv._evaluate stacks them in
+    "pos_dist", "rot_dist", "pos_dist_diff", "rot_dist_diff", "alive", "solved", "bonus",
+    "act_reg", "penalty",
+)  # fmt: skip
 
 
 class ReorientEnv(ObjectTaskEnv):
@@ -120,9 +123,10 @@ class ReorientEnv(ObjectTaskEnv):
         self.drop_threshold = np.zeros(n)
         # Die physics currently in each model: size change, mass, friction (3).
         self.die_physics = np.tile(scene_lib.nominal_physics(), (n, 1))
-        # The last observation's distances (the diff terms' previous values, final_*).
-        self.pos_dist = np.zeros(n)
-        self.rot_dist = np.zeros(n)
+        # The last observation's distances (the diff terms' previous values, final_*): the
+        # columns of one array, which each observation writes at once.
+        self._dists = np.zeros((n, 2))
+        self.pos_dist, self.rot_dist = self._dists[:, 0], self._dists[:, 1]
         super().__init__(n, params, config, seed, self.scene.model, OBS_LAYOUT)
 
     # --------------------------------------------------------------- RecordableEnv (optional)
@@ -199,44 +203,41 @@ class ReorientEnv(ObjectTaskEnv):
         pos = self._frame.position(q)
         euler = self._frame.euler(q)
         goal_pos, goal_euler = self.goal_pos[sel], self.goal_euler[sel]
-        pos_err = goal_pos - pos - self._offset
-        rot_err = goal_euler - euler
-        pos_dist = row_norm(pos_err)
-        rot_dist = row_norm(rot_err)
-        return pos, euler, goal_pos, goal_euler, pos_err, rot_err, pos_dist, rot_dist
+        err = np.empty(pos.shape[:-1] + (2, 3))  # pos_err, rot_err
+        pos_err, rot_err = err[..., 0, :], err[..., 1, :]
+        np.subtract(goal_pos, pos, out=pos_err)
+        pos_err -= self._offset
+        np.subtract(goal_euler, euler, out=rot_err)
+        return pos, euler, goal_pos, goal_euler, pos_err, rot_err, row_norm(err)
 
     def _evaluate(self, sel: Rows) -> Evaluation:
         context = self._observe(sel)
-        *_, pos_dist, rot_dist = context
+        dists = context[-1]  # [..., 2]: pos_dist, rot_dist
+        pos_dist, rot_dist = dists[..., 0], dists[..., 1]
         pos_th = self.pos_threshold[sel]
         dropped = pos_dist > self.drop_threshold[sel]
-        solved = (pos_dist < pos_th) & (rot_dist < self.rot_threshold[sel]) & ~dropped
+        near = pos_dist < pos_th
+        solved = near & (rot_dist < self.rot_threshold[sel]) & ~dropped
         act_norm = self._act_norm(sel)
-        terms = np.empty((pos_dist.size, len(REWARD_TERMS)))
-        terms[:, _T["pos_dist"]] = -pos_dist
-        terms[:, _T["rot_dist"]] = -rot_dist
-        terms[:, _T["pos_dist_diff"]] = self.pos_dist[sel] - pos_dist
-        terms[:, _T["rot_dist_diff"]] = self.rot_dist[sel] - rot_dist
-        terms[:, _T["alive"]] = ~dropped
-        terms[:, _T["solved"]] = solved
-        terms[:, _T["bonus"]] = (pos_dist < 2.0 * pos_th).astype(float) + (pos_dist < pos_th)
-        terms[:, _T["act_reg"]] = -act_norm
-        terms[:, _T["penalty"]] = -dropped.astype(float)
+        terms = column_stack(  # in REWARD_TERMS order
+            -pos_dist,
+            -rot_dist,
+            self.pos_dist[sel] - pos_dist,
+            self.rot_dist[sel] - rot_dist,
+            ~dropped,
+            solved,
+            (pos_dist < 2.0 * pos_th).astype(float) + near,
+            -act_norm,
+            -dropped.astype(float),
+        )
         return terms, solved, dropped, act_norm, context
 
     def _commit(self, rows: Rows, context: tuple[np.ndarray, ...]) -> None:
-        pos, euler, goal_pos, goal_euler, pos_err, rot_err, pos_dist, rot_dist = context
-        lay, obs = self.layout, self.obs
-        self._write_hand(rows, "hand_qpos", "hand_qvel_dt")
-        obs[rows, lay["obj_pos"]] = pos
-        obs[rows, lay["goal_pos"]] = goal_pos
-        obs[rows, lay["pos_err"]] = pos_err
-        obs[rows, lay["obj_rot"]] = euler
-        obs[rows, lay["goal_rot"]] = goal_euler
-        obs[rows, lay["rot_err"]] = rot_err
-        obs[rows, lay["act"]] = self.act[rows]
-        self.pos_dist[rows] = pos_dist
-        self.rot_dist[rows] = rot_dist
+        pos, euler, goal_pos, goal_euler, pos_err, rot_err, dists = context
+        blocks = self._hand_blocks(rows, "hand_qpos", "hand_qvel_dt")
+        blocks += (pos, goal_pos, pos_err, euler, goal_euler, rot_err, self.act[rows])
+        self._write_obs(rows, blocks)
+        self._dists[rows] = dists
 
     def _episode_metrics(self) -> dict[str, np.ndarray]:
         return {"final_pos_dist": self.pos_dist.copy(), "final_rot_dist": self.rot_dist.copy()}

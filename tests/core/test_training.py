@@ -251,7 +251,9 @@ def test_the_learner_path_keeps_to_its_device_on_meta(tmp_path):
     for key in ("advantage", "value_target", ("next", "state_value")):
         assert on_meta.get(key).device == meta, key
     loc, scale, h, c = actor.step(
-        on_meta["observation"][:, 0], on_meta["actor_h"][:, 0], on_meta["actor_c"][:, 0],
+        on_meta["observation"][:, 0],
+        on_meta["actor_h"][:, 0],
+        on_meta["actor_c"][:, 0],
         on_meta["is_init"][:, 0],
     )
     assert {t.device for t in (loc, scale, h, c)} == {meta}
