@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import gzip
 import sys
 from pathlib import Path
 
@@ -50,12 +51,15 @@ def read_reference(path: Path) -> dict[str, np.ndarray]:
 
 
 def read_run(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """metrics.csv of a run as metric -> (frames, values)."""
+    """metrics.csv of a run (or metrics.csv.gz, as runs' logs are kept in the repo) as
+    metric -> (frames, values)."""
     path = run_dir / "metrics.csv"
+    if not path.exists() and path.with_suffix(".csv.gz").exists():
+        path = path.with_suffix(".csv.gz")
     if not path.exists():
         sys.exit(f"error: {path} not found: pass a run directory")
     series: dict[str, list[tuple[float, float]]] = {}
-    with path.open(newline="") as f:
+    with gzip.open(path, "rt", newline="") if path.suffix == ".gz" else path.open(newline="") as f:
         for row in csv.DictReader(f):
             series.setdefault(row["metric"], []).append((float(row["frames"]), float(row["value"])))
     return {k: tuple(np.array(c) for c in zip(*v, strict=True)) for k, v in series.items()}
@@ -87,6 +91,15 @@ def at(frames: np.ndarray, values: np.ndarray, frame: float) -> float:
     if len(frames) == 0 or frame < frames[0] or frame > frames[-1]:
         return float("nan")
     return float(np.interp(frame, frames, values))
+
+
+def window_mean(frames: np.ndarray, values: np.ndarray, frame: float, spread: float) -> float:
+    """The curve's mean over ``frame * (1 +- spread)`` (NaN unless the curve covers it all):
+    both curves are noisy from batch to batch, so milestones are also compared on this."""
+    lo, hi = frame * (1 - spread), frame * (1 + spread)
+    if len(frames) == 0 or lo < frames[0] or hi > frames[-1]:
+        return float("nan")
+    return float(np.interp(np.linspace(lo, hi, 101), frames, values).mean())
 
 
 def training_curves(metrics: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -135,17 +148,30 @@ def stage01(args: argparse.Namespace) -> None:
     last = float(our_f[-1])
 
     print(f"run: {args.run} ({last:,.0f} frames)")
-    print("| frames | ep. length ours | reference | ours / ref | solved ours | reference |")
-    print("|---|---|---|---|---|---|")
+    spread = args.window
+    print(
+        "| frames | ep. length ours | reference | ours / ref | "
+        f"ours / ref, mean over +-{spread:.0%} | solved ours | reference |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for m in MILESTONES["stage01"]:
         lo, lr = at(our_f, our_len, m), at(ref_f, ref_len, m)
+        wide = window_mean(our_f, our_len, m, spread) / window_mean(ref_f, ref_len, m, spread)
         so, sr = at(sol_f, our_solved, m), at(ref_f, ref_solved, m)
-        print(f"| {m / 1e3:,.0f}k | {lo:.1f} | {lr:.1f} | {lo / lr:.2f} | {so:.3f} | {sr:.3f} |")
-    reached = [m for m in (800_000, 1_600_000) if m <= last]
-    for m in reached:
+        print(
+            f"| {m / 1e3:,.0f}k | {lo:.1f} | {lr:.1f} | {lo / lr:.2f} | {wide:.2f} "
+            f"| {so:.3f} | {sr:.3f} |"
+        )
+    for m in (800_000, 1_600_000):
+        if m * (1 + spread) > last:
+            continue
         ratio = at(our_f, our_len, m) / at(ref_f, ref_len, m)
-        verdict = "meets" if ratio >= TARGET_RATIO else "misses"
-        print(f"at {m / 1e6:.1f}M frames: {ratio:.2f} x the reference, {verdict} >= {TARGET_RATIO}")
+        wide = window_mean(our_f, our_len, m, spread) / window_mean(ref_f, ref_len, m, spread)
+        verdict = "meets" if min(ratio, wide) >= TARGET_RATIO else "misses"
+        print(
+            f"at {m / 1e6:.1f}M frames: {ratio:.2f} x the reference ({wide:.2f} over +-"
+            f"{spread:.0%}), {verdict} >= {TARGET_RATIO}"
+        )
 
     cut = ref_f <= max(last, 1_600_000) * 1.02
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.3))
@@ -227,6 +253,9 @@ def main() -> None:
         p.add_argument("run", type=Path, help="run directory")
         p.add_argument("--curves", type=Path, default=CURVES, help="reference sds-curves folder")
         p.add_argument("--out", type=Path, default=None, help="figure path")
+        p.add_argument(
+            "--window", type=float, default=0.1, help="milestone window, a fraction of its frames"
+        )
         if name == "stage02":
             p.add_argument("--stage", default="02_speed_30_rp", help="stage name to compare")
         p.set_defaults(fn=fn)
