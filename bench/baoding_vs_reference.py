@@ -34,7 +34,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 CURVES = REPO.parent / "shared" / "reference" / "sds-curves"
 MILESTONES = {
-    "stage01": (50_000, 200_000, 400_000, 800_000, 1_600_000),
+    "stage01": (50_000, 200_000, 400_000, 800_000, 1_000_000, 1_600_000),
     "stage02": (50_000, 200_000),
 }
 TARGET_RATIO = 0.8  # issue 14: >= 0.8 x the reference's episode length at 800k and 1.6M frames
