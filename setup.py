@@ -19,6 +19,7 @@ setup(
     package_dir={"curriculum_rl_tasks": "tasks", "curriculum_rl.conf": "conf"},
     package_data={
         "curriculum_rl": ["py.typed"],
+        "curriculum_rl.gymnasium_task": ["conf/*/*.yaml"],
         "curriculum_rl.conf": ["*.yaml", "*/*.yaml"],
         **{name: ["*.md", "conf/*.yaml", "conf/*/*.yaml"] for name in tasks},
     },

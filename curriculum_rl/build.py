@@ -34,7 +34,7 @@ def to_container(node: Any) -> Any:
 
 def resolve_env_config(plugin: TaskPlugin, overrides: Mapping[str, Any] | None) -> Any:
     """The task's env config dataclass with ``overrides`` (``task.env.*``) applied and checked."""
-    base = OmegaConf.structured(plugin.env_config_type)
+    base = OmegaConf.structured(plugin.default_env_config())
     try:
         merged = OmegaConf.merge(base, to_container(overrides) or {})
     except Exception as exc:  # omegaconf raises several types for bad keys/values
@@ -42,7 +42,10 @@ def resolve_env_config(plugin: TaskPlugin, overrides: Mapping[str, Any] | None) 
         raise ConfigError(
             f"bad task.env override for task {plugin.name!r}: {exc}\ntask.env keys: {fields}"
         ) from exc
-    return OmegaConf.to_object(merged)
+    try:
+        return OmegaConf.to_object(merged)
+    except ValueError as exc:  # the env config's own checks (__post_init__)
+        raise ConfigError(f"task {plugin.name!r}: {exc}") from exc
 
 
 def curriculum_name(plugin: TaskPlugin, name: str) -> str:
@@ -56,26 +59,44 @@ def curriculum_name(plugin: TaskPlugin, name: str) -> str:
     return resolved
 
 
-def build_stages(plugin: TaskPlugin, curriculum_cfg: Any) -> list[Stage]:
-    """The stage list from ``curriculum.stages`` (explicit) or the named generator."""
+def build_stages(plugin: TaskPlugin, curriculum_cfg: Any, env_config: Any = None) -> list[Stage]:
+    """The stage list from ``curriculum.stages`` (explicit) or the named generator.
+
+    ``env_config`` (the run's resolved ``task.env``; default: the task's defaults) matters to
+    tasks whose params depend on it (:attr:`TaskPlugin.default_params`).
+    """
     cfg = to_container(curriculum_cfg) or {}
     params = dict(cfg.get("params") or {})
+    base = plugin.base_params(env_config)
     if cfg.get("stages"):
         try:
             promotion = params.pop("promotion", {})
             defaults = PromotionDefaults(**{"metric": f"eval/{plugin.primary_metric}", **promotion})
-            return stages_from_entries(cfg["stages"], plugin.params_type(), defaults)
+            return stages_from_entries(cfg["stages"], base, defaults)
         except (TypeError, ValueError) as exc:
             raise ConfigError(f"curriculum.stages of task {plugin.name!r}: {exc}") from exc
     name = curriculum_name(plugin, cfg.get("name", "default"))
     generator = plugin.curricula[name]
     accepted = inspect.signature(generator).parameters
     takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in accepted.values())
+    if "base_params" in accepted:
+        if "base_params" in params:
+            raise ConfigError(
+                f"curriculum {name!r} of task {plugin.name!r}: base_params comes from the task's "
+                "env config, not from curriculum.params"
+            )
+        params["base_params"] = base
+    missing = [p for p in required_params(generator) if p not in params]
+    if missing:
+        raise ConfigError(
+            f"curriculum {name!r} of task {plugin.name!r} needs curriculum.params."
+            f"{', curriculum.params.'.join(missing)}"
+        )
     unknown = [] if takes_any else sorted(set(params) - set(accepted))
     if unknown:
         raise ConfigError(
             f"curriculum {name!r} of task {plugin.name!r} has no parameter(s) {unknown} "
-            f"(curriculum.params); it accepts: {sorted(accepted)}"
+            f"(curriculum.params); it accepts: {sorted(set(accepted) - {'base_params'})}"
         )
     try:
         stages = list(generator(**params))
@@ -86,13 +107,24 @@ def build_stages(plugin: TaskPlugin, curriculum_cfg: Any) -> list[Stage]:
     return stages
 
 
-def build_curriculum(plugin: TaskPlugin, curriculum_cfg: Any) -> Curriculum:
-    """The curriculum object of a run."""
+def required_params(generator: Any) -> list[str]:
+    """The parameters a stage generator has no default for (``base_params`` is the core's)."""
+    return [
+        p.name
+        for p in inspect.signature(generator).parameters.values()
+        if p.default is inspect.Parameter.empty
+        and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+        and p.name != "base_params"
+    ]
+
+
+def build_curriculum(plugin: TaskPlugin, curriculum_cfg: Any, env_config: Any = None) -> Curriculum:
+    """The curriculum object of a run (``env_config``: see :func:`build_stages`)."""
     cfg = to_container(curriculum_cfg) or {}
     after_last = cfg.get("after_last", "continue")
     if after_last not in ("continue", "stop"):
         raise ConfigError(f"curriculum.after_last={after_last!r}; choices: continue, stop")
-    stages = build_stages(plugin, cfg)
+    stages = build_stages(plugin, cfg, env_config)
     try:
         return Curriculum(stages, after_last=after_last)
     except ValueError as exc:

@@ -25,8 +25,8 @@ from curriculum_rl.registry import load_task
 def show(cfg: DictConfig) -> str:
     """Print (and return) the resolved stage table of ``task`` × ``curriculum``."""
     plugin = load_task(cfg.task.name)
-    resolve_env_config(plugin, cfg.task.get("env"))
-    curriculum = build_curriculum(plugin, cfg.curriculum)
+    env_config = resolve_env_config(plugin, cfg.task.get("env"))
+    curriculum = build_curriculum(plugin, cfg.curriculum, env_config)
     name = plugin.default_curriculum if cfg.curriculum.name == "default" else cfg.curriculum.name
     header = (
         f"task {plugin.name} · curriculum {name} · {len(curriculum.stages)} stages · "
@@ -106,7 +106,7 @@ def load_checkpoint_context(checkpoint: str | Path) -> CheckpointContext:
     saved = OmegaConf.create(payload["config"])
     plugin = load_task(saved.task.name)
     env_config = resolve_env_config(plugin, saved.task.get("env"))
-    curriculum = build_curriculum(plugin, saved.curriculum)
+    curriculum = build_curriculum(plugin, saved.curriculum, env_config)
     curriculum.load_state_dict(payload["curriculum"])
     return CheckpointContext(path, payload, actor, critic, plugin, env_config, curriculum)
 

@@ -77,12 +77,8 @@ def general_help() -> str:
     return "\n".join(lines)
 
 
-def _fields(cls: type) -> list[str]:
-    out = []
-    for f in dataclasses.fields(cls):
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
-        out.append(f"{f.name}={default!r}")
-    return out
+def _fields(instance: object) -> list[str]:
+    return [f"{f.name}={getattr(instance, f.name)!r}" for f in dataclasses.fields(instance)]
 
 
 def task_help(name: str) -> str:
@@ -96,6 +92,7 @@ def task_help(name: str) -> str:
         params = [
             f"{p.name}={p.default!r}" if p.default is not inspect.Parameter.empty else p.name
             for p in inspect.signature(generator).parameters.values()
+            if p.name != "base_params"  # given by the core, not by curriculum.params
         ]
         mark = " (default)" if cname == plugin.default_curriculum else ""
         lines.append(f"  {cname}{mark}: {doc}")
@@ -106,8 +103,9 @@ def task_help(name: str) -> str:
     metrics = ", ".join(m.name for m in plugin.metrics)
     lines += ["", f"metrics: {metrics} (primary: {plugin.primary_metric})", ""]
     lines.append("env options (task.env.<key>=..., run-wide):")
-    lines += [f"  {item}" for item in _fields(plugin.env_config_type)]
-    lines += ["", f"stage params ({plugin.params_type.__name__}; curriculum.stages entries):"]
-    lines += [f"  {item}" for item in _fields(plugin.params_type)]
+    lines += [f"  {item}" for item in _fields(plugin.default_env_config())]
+    base = plugin.base_params()
+    lines += ["", f"stage params ({type(base).__name__}; curriculum.stages entries):"]
+    lines += [f"  {item}" for item in _fields(base)] or ["  (none declared)"]
     lines += ["", f"the resolved stages: curriculum-rl task={name} curriculum=<name> mode=show"]
     return "\n".join(lines)

@@ -75,6 +75,11 @@ class TaskPlugin:
             ``{"sv": (("SV_cw", 500), ("SV_ccw", 500))}``); see ``curriculum_rl.analysis.presets``.
         config_dir: a directory with Hydra configs (``task/<name>.yaml``, ``curriculum/*.yaml``,
             ``task_curriculum/<name>_<curriculum>.yaml``); ``None`` if the plugin has none.
+        env_config_default: the ``task.env`` defaults as an ``env_config_type`` instance, where
+            they differ from the type's own (one env config type serving several tasks).
+        default_params: ``default_params(env_config) -> params``, the first stage's base, for
+            tasks whose params fields depend on the env config (the gymnasium tasks' knobs);
+            ``None``: ``params_type()``. Stage generators with a ``base_params`` parameter get it.
     """
 
     name: str
@@ -91,12 +96,20 @@ class TaskPlugin:
     render: Callable[..., Any] | None = None
     config_dir: Path | None = None
     recording_presets: Mapping[str, Sequence[tuple[str, int]]] = field(default_factory=dict)
+    env_config_default: Any = None
+    default_params: Callable[[Any], Any] | None = None
 
     def __post_init__(self) -> None:
         if not dataclasses.is_dataclass(self.params_type):
             raise TypeError(f"task {self.name!r}: params_type must be a dataclass")
         if not dataclasses.is_dataclass(self.env_config_type):
             raise TypeError(f"task {self.name!r}: env_config_type must be a dataclass")
+        if self.env_config_default is not None and not isinstance(
+            self.env_config_default, self.env_config_type
+        ):
+            raise TypeError(
+                f"task {self.name!r}: env_config_default must be a {self.env_config_type.__name__}"
+            )
         names = {m.name for m in self.metrics}
         if self.primary_metric not in names:
             raise ValueError(
@@ -108,6 +121,20 @@ class TaskPlugin:
                 f"task {self.name!r}: default_curriculum {self.default_curriculum!r} is not one "
                 f"of its curricula {sorted(self.curricula)}"
             )
+
+    def default_env_config(self) -> Any:
+        """The ``task.env`` defaults (an ``env_config_type`` instance)."""
+        if self.env_config_default is not None:
+            return self.env_config_default
+        return self.env_config_type()
+
+    def base_params(self, env_config: Any = None) -> Any:
+        """The params stage changes apply to, for ``env_config`` (default: the defaults)."""
+        if self.default_params is None:
+            return self.params_type()
+        return self.default_params(
+            env_config if env_config is not None else self.default_env_config()
+        )
 
     @property
     def curriculum_names(self) -> list[str]:

@@ -85,11 +85,28 @@ def precheck(overrides: list[str], multirun: bool = False) -> list[Any]:
         cfg = compose_run_config(job)
         try:
             validate_config(cfg)
+            _check_task(cfg)
         except ConfigError as exc:
             where = f" (in the sweep job {' '.join(job)})" if multirun and len(jobs) > 1 else ""
             raise ConfigError(f"{exc}{where}") from None
         configs.append(cfg)
     return configs
+
+
+def _check_task(cfg: Any) -> None:
+    """Resolve the task's env config and build its curriculum, so that their errors come before
+    anything is created. A resumed run uses its saved config, which is checked on resume."""
+    if cfg.get("resume") or cfg.get("mode") != "train":
+        return
+    from curriculum_rl.build import build_curriculum, resolve_env_config
+    from curriculum_rl.registry import load_task
+
+    try:
+        plugin = load_task(cfg.task.name)
+    except LookupError as exc:
+        raise ConfigError(str(exc)) from None
+    env_config = resolve_env_config(plugin, cfg.task.get("env"))
+    build_curriculum(plugin, cfg.curriculum, env_config)
 
 
 _OPTIONS = re.compile(r"Available options in '([^']+)':\s*((?:\n\t[^\n]+)+)")

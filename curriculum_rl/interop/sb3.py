@@ -420,7 +420,7 @@ def import_sb3(
     )
     plugin = load_task(cfg.task.name)
     env_config = resolve_env_config(plugin, cfg.task.get("env"))
-    cur = build_curriculum(plugin, cfg.curriculum)
+    cur = build_curriculum(plugin, cfg.curriculum, env_config)
     try:
         index = cur.stage_index(stage)
     except ValueError as exc:

@@ -41,7 +41,7 @@ from curriculum_rl.build import (
 from curriculum_rl.curriculum.criteria import criterion_progress
 from curriculum_rl.curriculum.curriculum import Curriculum
 from curriculum_rl.curriculum.transition import StageTransition
-from curriculum_rl.envs.batched import EPISODE_LENGTH, EPISODE_RETURN, UNSTABLE
+from curriculum_rl.envs.batched import CONDITION, UNSTABLE
 from curriculum_rl.models.normalization import RewardScaler, RunningMeanStd
 from curriculum_rl.models.policy import CollectorPolicy
 from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic
@@ -142,7 +142,7 @@ class Trainer:
         torch.set_num_threads(int(cfg.collector.torch_threads))
         self.plugin: TaskPlugin = load_task(cfg.task.name)
         self.env_config = resolve_env_config(self.plugin, cfg.task.get("env"))
-        self.curriculum: Curriculum = build_curriculum(self.plugin, cfg.curriculum)
+        self.curriculum: Curriculum = build_curriculum(self.plugin, cfg.curriculum, self.env_config)
         handoff = check_start_options(cfg)
         cfg, init_source = self._starting_point(cfg)
         self.cfg = cfg
@@ -585,8 +585,10 @@ class Trainer:
             "train/unstable_episodes": float(episode.get(UNSTABLE)[done].sum()),
         }
         if sel.any():
-            for key in (EPISODE_RETURN, EPISODE_LENGTH, *(m.name for m in self.plugin.metrics)):
-                out[f"train/{key}"] = float(episode.get(key)[sel].mean())
+            # Every statistic the env reports (a gymnasium task's metrics come from its config).
+            for key in episode.keys():
+                if key not in (UNSTABLE, CONDITION):
+                    out[f"train/{key}"] = float(episode.get(key)[sel].mean())
         return out
 
     def _evaluate_and_observe(self, metrics: dict[str, float]) -> bool:

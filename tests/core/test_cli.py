@@ -45,7 +45,7 @@ def test_show_prints_the_stage_table():
     ("args", "code", "message"),
     [
         (["task=pointmass", "algo.lrr=1"], 2, "unknown config key 'algo.lrr' (did you mean lr?)"),
-        (["task=nosuchtask"], 2, "choices for task: baoding, hand_pose"),
+        (["task=nosuchtask"], 2, "choices for task: baoding, "),
         (["task=pointmass", "curriculum=nosuch"], 2, "curriculum choices: default, budget"),
         (["task=pointmass", "task.env.episode_step=3", "mode=show"], 2, "task.env keys"),
         (["task=pointmass", "resume=/no/such/run"], 2, "checkpoint /no/such/run does not exist"),

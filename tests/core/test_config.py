@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from curriculum_rl import list_tasks, load_task
-from curriculum_rl.build import ConfigError, build_curriculum, resolve_env_config
+from curriculum_rl.build import ConfigError, build_curriculum, required_params, resolve_env_config
 from curriculum_rl.cli import check_override_keys
 from curriculum_rl.commands import show
 from tests.helpers import compose, require_pointmass
@@ -15,7 +15,14 @@ def _pairs():
     pairs = []
     for name in list_tasks():
         try:
-            pairs += [(name, c) for c in load_task(name).curriculum_names]
+            plugin = load_task(name)
+            # A curriculum with required parameters (the gymnasium tasks' `schedule`: which
+            # knobs, which values) has no stages without them; its own tests build it.
+            pairs += [
+                (name, c)
+                for c in plugin.curriculum_names
+                if c == "default" or not required_params(plugin.curricula[c])
+            ]
         except Exception:  # reported by the test itself instead of breaking collection
             pairs.append((name, "default"))
     return pairs

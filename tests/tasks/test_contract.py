@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from curriculum_rl import BatchedEnv, list_tasks, load_task
-from curriculum_rl.build import build_curriculum, resolve_env_config
+from curriculum_rl.build import build_curriculum, required_params, resolve_env_config
 from curriculum_rl.envs.batched import episode_keys
 
 STEPS = 30
@@ -78,7 +78,9 @@ def test_seeding_is_deterministic(task):
 def test_every_curriculum_stage_params_build_an_env(task):
     plugin = load_task(task)
     config = resolve_env_config(plugin, {})
-    for name in plugin.curricula:
+    for name, generator in plugin.curricula.items():
+        if required_params(generator):  # nothing to build without them (see test_config.py)
+            continue
         for stage in build_curriculum(plugin, {"name": name}).stages:
             env = plugin.make_env(1, stage.params, config, 0)
             env.set_params(stage.params)
