@@ -8,7 +8,10 @@ writes
 * a table, printed and as ``ablation.csv`` beside the figure: curriculum, seed, frames trained,
   stages entered, the frame of the first promotion, wall-clock, and the final-task primary
   metric (mean and SEM over the episodes);
-* the figure: final-task metric per curriculum, one point per seed, the mean as a bar.
+* the figure: final-task metric per curriculum, one point per seed, the mean as a bar; beside
+  it the runs' final-task learning curves from their own periodic evaluations (``eval/final/*``
+  while an earlier stage trains, ``eval/*`` once the last stage does), one line per run, with
+  each run's promotions marked.
 
 The final task is each run's curriculum's last stage; the script refuses runs whose final tasks
 (or env configs, or tasks) differ, since then the comparison would not be on equal terms.
@@ -50,6 +53,25 @@ class RunResult:
     wall_clock_s: float
     metric: float
     metric_sem: float
+    # The run's own final-task evaluations: (frames, value) pairs.
+    curve: list[tuple[int, float]]
+    # Frames at which it entered each later stage.
+    promotions: list[int]
+
+
+def final_task_curve(run: Path, metric: str, last_stage: int) -> list[tuple[int, float]]:
+    """``eval/final/<metric>`` while an earlier stage trained, ``eval/<metric>`` while the last
+    stage did (its evaluations are then on the final task)."""
+    from curriculum_rl.train.run_dir import read_metrics
+
+    series = read_metrics(run / "metrics.csv")
+    stage_at = dict(series.get("curriculum/stage", []))
+    points = dict(series.get(f"eval/final/{metric}", []))
+    for frames, value in series.get(f"eval/{metric}", []):
+        stage = stage_at.get(frames)
+        if stage is not None and int(stage) == last_stage:
+            points[frames] = value
+    return sorted(points.items())
 
 
 def find_runs(paths: list[Path]) -> list[Path]:
@@ -127,6 +149,8 @@ def evaluate_grid(
                 wall_clock_s=_wall_clock(run),
                 metric=summary[metric],
                 metric_sem=summary[f"{metric}_sem"],
+                curve=final_task_curve(run, metric, len(ctx.curriculum.stages) - 1),
+                promotions=[int(row["start_frame"]) for row in timeline[1:]],
             )
         )
         r = results[-1]
@@ -177,7 +201,26 @@ def plot(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(1.6 + 1.5 * len(order), 4.2))
+    fig, (curves, ax) = plt.subplots(
+        1, 2, figsize=(6.0 + 1.5 * len(order), 4.2), gridspec_kw={"width_ratios": [2.2, 1]}
+    )
+    colors = {name: f"C{i}" for i, name in enumerate(order)}
+    labelled: set[str] = set()
+    for r in results:
+        if not r.curve:
+            continue
+        label = None if r.curriculum in labelled else r.curriculum
+        labelled.add(r.curriculum)
+        curves.plot(*zip(*r.curve, strict=True), color=colors[r.curriculum], lw=1.2, label=label)
+        if r.promotions:
+            marks = [(f, _value_at(r.curve, f)) for f in r.promotions]
+            curves.scatter(*zip(*marks, strict=True), color=colors[r.curriculum], marker="|", s=90)
+    curves.set_xlabel("frames")
+    curves.set_ylabel(f"final-task {metric.replace('_', ' ')} (periodic eval)")
+    curves.set_title("learning curves on the final task (| = promotion)", fontsize=10)
+    curves.set_ylim(bottom=0)
+    curves.grid(alpha=0.3)
+    curves.legend(fontsize=9)
     rng = np.random.default_rng(0)
     for x, name in enumerate(order):
         values = np.array([r.metric for r in results if r.curriculum == name])
@@ -196,6 +239,12 @@ def plot(
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
     print(f"figure: {out}")
+
+
+def _value_at(curve: list[tuple[int, float]], frames: int) -> float:
+    """The curve's last value at or before ``frames`` (its first value before it starts)."""
+    before = [v for f, v in curve if f <= frames]
+    return before[-1] if before else curve[0][1]
 
 
 def main(argv: list[str] | None = None) -> None:

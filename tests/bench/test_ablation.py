@@ -70,3 +70,19 @@ def test_runs_on_another_final_task_are_refused(grid, tmp_path):
     other = _train(tmp_path, "none", 0, "task.env.episode_steps=30")
     with pytest.raises(SystemExit, match="another final task, env config or task"):
         bench.main([str(grid / "none_0"), str(other), "--out", str(tmp_path / "x.png")])
+
+
+def test_the_final_task_curve_joins_final_task_evals_of_earlier_stages_and_last_stage_evals(
+    grid, tmp_path
+):
+    from curriculum_rl.train.run_dir import read_metrics
+
+    bench = _load_bench()
+    run = _train(tmp_path, "distance", 0, "eval.final_task=true")
+    curve = bench.final_task_curve(run, "solved_fraction", last_stage=2)
+    # stage 0 throughout its 1600 frames: every point is an eval/final/ one
+    assert curve == sorted(read_metrics(run / "metrics.csv")["eval/final/solved_fraction"])
+    assert len(curve) == 2  # evaluations at 800 and 1600 frames
+    none = bench.final_task_curve(grid / "none_0", "solved_fraction", last_stage=0)
+    assert none == sorted(read_metrics(grid / "none_0" / "metrics.csv")["eval/solved_fraction"])
+    assert len(none) == 2
