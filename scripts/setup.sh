@@ -17,7 +17,7 @@ PY
 .venv/bin/python -m pip install -q --upgrade pip
 # Torch before anything that depends on it, or pip may pull a multi-GB CUDA build.
 .venv/bin/python -m pip install -q "$TORCH_SPEC"
-.venv/bin/python -m pip install -q -e ".[dev]" -e examples/pointmass
+.venv/bin/python -m pip install -q -e ".[dev]" -e examples/pointmass -e examples/gym_pendulum
 
 # Offscreen rendering (evaluation videos) needs OSMesa; install it where we may.
 if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then

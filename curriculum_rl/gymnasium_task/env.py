@@ -237,8 +237,8 @@ class GymBatchedEnv:
         finite = np.isfinite(low) & np.isfinite(high)
         self._action_shape = action_space.shape
         self._action_dtype = action_space.dtype
-        self._center = np.where(finite, (high + low) / 2, 0.0)
-        self._half = np.where(finite, (high - low) / 2, 1.0)
+        self._center = np.where(finite, (high + low) / 2, 0.0).astype(np.float32)
+        self._half = np.where(finite, (high - low) / 2, 1.0).astype(np.float32)
         self.max_episode_steps = self._step_limit()
         self.metric_names = ("success", *config.metrics)
         self._metrics = [
@@ -329,22 +329,27 @@ class GymBatchedEnv:
 
     def step(self, action: np.ndarray) -> StepResult:
         """Step every copy; copies whose episode ended keep their terminal observation."""
-        a = self._center + self._half * np.clip(np.asarray(action, np.float64), -1.0, 1.0)
-        a = a.reshape(self.num_envs, *self._action_shape).astype(self._action_dtype)
+        a = np.clip(action, -1.0, 1.0) * self._half + self._center
+        a = a.reshape(self.num_envs, *self._action_shape).astype(self._action_dtype, copy=False)
         obs, reward, _, _, infos = self.vector.step(a)
         terminated, truncated = infos[TERMINATED], infos[TRUNCATED]
-        live = ~self._done
         obs = self._flat(obs)
         reward = np.asarray(reward, np.float64)
-        unstable = live & ~(np.isfinite(obs).all(axis=1) & np.isfinite(reward))
-        if unstable.any():  # the contract: end the episode, return something finite
+        live = ~self._done
+        if not (np.isfinite(obs.sum()) and np.isfinite(reward.sum())):
+            # the contract: an instability ends the episode with something finite returned
+            unstable = live & ~(np.isfinite(obs).all(axis=1) & np.isfinite(reward))
             obs[unstable] = np.nan_to_num(obs[unstable], nan=0.0, posinf=0.0, neginf=0.0)
             reward[unstable] = 0.0
             self._unstable[unstable] = 1.0
-        self.obs[live] = obs[live]
-        reward = np.where(live, reward, 0.0)
-        ended = live & (np.asarray(terminated, bool) | np.asarray(truncated, bool) | unstable)
-        self._terminated |= live & (np.asarray(terminated, bool) | unstable)
+            terminated = terminated | unstable
+        if live.all():
+            self.obs[:] = obs
+        else:  # ended copies keep their terminal observation, earn nothing, count no step
+            self.obs[live] = obs[live]
+            reward[~live] = 0.0
+        ended = live & (terminated | truncated)
+        self._terminated |= live & terminated
         self._truncated |= ended & ~self._terminated
         self._return += reward
         self._length += live
