@@ -1,0 +1,1 @@
+"""Example task plugin over a stock gymnasium env (``InvertedDoublePendulum-v5``)."""

@@ -1,0 +1,2 @@
+# The double pendulum's start states widen stage by stage.
+name: start_noise
