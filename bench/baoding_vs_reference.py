@@ -93,10 +93,13 @@ def at(frames: np.ndarray, values: np.ndarray, frame: float) -> float:
     return float(np.interp(frame, frames, values))
 
 
-def window_mean(frames: np.ndarray, values: np.ndarray, frame: float, spread: float) -> float:
-    """The curve's mean over ``frame * (1 +- spread)`` (NaN unless the curve covers it all):
-    both curves are noisy from batch to batch, so milestones are also compared on this."""
-    lo, hi = frame * (1 - spread), frame * (1 + spread)
+def window_mean(
+    frames: np.ndarray, values: np.ndarray, frame: float, spread: float, upto: float = np.inf
+) -> float:
+    """The curve's mean over ``frame * (1 +- spread)``, cut at ``upto`` (NaN unless the curve
+    covers it all): both curves are noisy from batch to batch, so milestones are also compared
+    on this; a milestone at the run's end is compared over the window's first half, on both."""
+    lo, hi = frame * (1 - spread), min(frame * (1 + spread), upto)
     if len(frames) == 0 or lo < frames[0] or hi > frames[-1]:
         return float("nan")
     return float(np.interp(np.linspace(lo, hi, 101), frames, values).mean())
@@ -154,19 +157,32 @@ def stage01(args: argparse.Namespace) -> None:
         f"ours / ref, mean over +-{spread:.0%} | solved ours | reference |"
     )
     print("|---|---|---|---|---|---|---|")
+
+    def wide_ratio(m: float) -> float:
+        return window_mean(our_f, our_len, m, spread, last) / window_mean(
+            ref_f, ref_len, m, spread, last
+        )
+
+    cut_at_end = []
     for m in MILESTONES["stage01"]:
         lo, lr = at(our_f, our_len, m), at(ref_f, ref_len, m)
-        wide = window_mean(our_f, our_len, m, spread) / window_mean(ref_f, ref_len, m, spread)
+        wide = wide_ratio(m)
+        mark = ""
+        if m <= last < m * (1 + spread):
+            mark = "*"
+            cut_at_end.append(m)
         so, sr = at(sol_f, our_solved, m), at(ref_f, ref_solved, m)
         print(
-            f"| {m / 1e3:,.0f}k | {lo:.1f} | {lr:.1f} | {lo / lr:.2f} | {wide:.2f} "
+            f"| {m / 1e3:,.0f}k | {lo:.1f} | {lr:.1f} | {lo / lr:.2f} | {wide:.2f}{mark} "
             f"| {so:.3f} | {sr:.3f} |"
         )
+    for m in cut_at_end:
+        print(f"* the run ends at {last:,.0f}: window {m * (1 - spread):,.0f}-{last:,.0f}, both")
     for m in (800_000, 1_600_000):
-        if m * (1 + spread) > last:
+        if m > last:
             continue
         ratio = at(our_f, our_len, m) / at(ref_f, ref_len, m)
-        wide = window_mean(our_f, our_len, m, spread) / window_mean(ref_f, ref_len, m, spread)
+        wide = wide_ratio(m)
         verdict = "meets" if min(ratio, wide) >= TARGET_RATIO else "misses"
         print(
             f"at {m / 1e6:.1f}M frames: {ratio:.2f} x the reference ({wide:.2f} over +-"
