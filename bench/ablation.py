@@ -159,13 +159,21 @@ def evaluate_grid(
     return reference[0], final_name, results
 
 
-def write_table(results: list[RunResult], metric: str, out: Path) -> None:
+def first_reached(curve: list[tuple[int, float]], level: float) -> int | None:
+    """The first frame at which the curve is at or above ``level`` (``None``: never)."""
+    return next((frames for frames, value in curve if value >= level), None)
+
+
+def write_table(
+    results: list[RunResult], metric: str, out: Path, reach: float | None = None
+) -> None:
     header = [
         "curriculum",
         "seed",
         "frames",
         "stages_entered",
         "first_promotion_frame",
+        *([f"final_task_{metric}_{reach:g}_frame"] if reach is not None else []),
         "wall_clock_min",
         f"final_{metric}",
         f"final_{metric}_sem",
@@ -178,6 +186,7 @@ def write_table(results: list[RunResult], metric: str, out: Path) -> None:
             r.frames,
             r.stages_entered,
             "" if r.first_promotion is None else r.first_promotion,
+            *([_blank(first_reached(r.curve, reach))] if reach is not None else []),
             f"{r.wall_clock_s / 60:.1f}",
             f"{r.metric:.4f}",
             f"{r.metric_sem:.4f}",
@@ -241,6 +250,10 @@ def plot(
     print(f"figure: {out}")
 
 
+def _blank(value: int | None) -> str | int:
+    return "" if value is None else value
+
+
 def _value_at(curve: list[tuple[int, float]], frames: int) -> float:
     """The curve's last value at or before ``frames`` (its first value before it starts)."""
     before = [v for f, v in curve if f <= frames]
@@ -254,6 +267,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=DEFAULT_EPISODES)
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="evaluation env seed")
     parser.add_argument("--num-envs", type=int, default=10)
+    parser.add_argument(
+        "--reach",
+        type=float,
+        default=None,
+        help="also list the first frame each run's final-task curve reached this value",
+    )
     parser.add_argument(
         "--order", default=None, help="curricula left to right, comma-separated (default: seen)"
     )
@@ -270,12 +289,22 @@ def main(argv: list[str] | None = None) -> None:
     missing = set(seen) - set(order)
     if missing:
         sys.exit(f"error: --order lacks curricula {sorted(missing)}")
-    write_table(results, metric, args.out.with_suffix(".csv"))
+    write_table(results, metric, args.out.with_suffix(".csv"), args.reach)
     plot(results, order, task, final, metric, args.out)
     for name in order:
         values = [r.metric for r in results if r.curriculum == name]
         mean = float(np.mean(values)) if values else math.nan
-        print(f"{name}: mean {mean:.3f} over {len(values)} seeds")
+        line = f"{name}: mean {mean:.3f} over {len(values)} seeds"
+        if args.reach is not None:
+            reached = [first_reached(r.curve, args.reach) for r in results if r.curriculum == name]
+            got = [f for f in reached if f is not None]
+            line += (
+                f"; final-task curve at >= {args.reach:g} first at {np.mean(got):,.0f} frames "
+                f"(mean of {len(got)}/{len(reached)} runs that got there)"
+                if got
+                else f"; no run's final-task curve reached {args.reach:g}"
+            )
+        print(line)
     print(f"total {time.perf_counter() - start:.0f} s")
 
 

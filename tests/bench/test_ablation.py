@@ -86,3 +86,16 @@ def test_the_final_task_curve_joins_final_task_evals_of_earlier_stages_and_last_
     none = bench.final_task_curve(grid / "none_0", "solved_fraction", last_stage=0)
     assert none == sorted(read_metrics(grid / "none_0" / "metrics.csv")["eval/solved_fraction"])
     assert len(none) == 2
+
+
+def test_reach_lists_the_first_frame_of_each_run_at_the_level(grid, tmp_path):
+    bench = _load_bench()
+    assert bench.first_reached([(800, 0.1), (1600, 0.5), (2400, 0.9)], 0.5) == 1600
+    assert bench.first_reached([(800, 0.1)], 0.5) is None
+    out = tmp_path / "a.png"
+    bench.main([str(grid), "--out", str(out), "--episodes", "8", "--reach", "0.0"])
+    with out.with_suffix(".csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    # every curve is >= 0 at its first evaluation (800 frames), except runs without one
+    column = "final_task_solved_fraction_0_frame"
+    assert {r[column] for r in rows if r["curriculum"] == "none"} == {"800"}
