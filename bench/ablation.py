@@ -241,7 +241,7 @@ def plot(
     ax.set_xticks(range(len(order)), order)
     ax.set_xlabel("curriculum")
     ax.set_ylabel(f"final-task {metric.replace('_', ' ')}")
-    ax.set_title(f"{task}: final task {final}, {budget}, {seeds} seeds", fontsize=10)
+    ax.set_title(f"{task}, final task {final}\n{budget}, {seeds} seeds", fontsize=10)
     ax.set_ylim(bottom=0)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
@@ -289,6 +289,7 @@ def main(argv: list[str] | None = None) -> None:
     missing = set(seen) - set(order)
     if missing:
         sys.exit(f"error: --order lacks curricula {sorted(missing)}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     write_table(results, metric, args.out.with_suffix(".csv"), args.reach)
     plot(results, order, task, final, metric, args.out)
     for name in order:

@@ -4,8 +4,8 @@ For each gymnasium id and env count ``N`` this measures, in alternating segments
 from other processes hits both alike:
 
 * **bare**: ``N`` envs from ``gymnasium.make(id)`` stepped one after another in a Python loop
-  with uniform random actions, each reset when its episode ends (what a hand-written loop over
-  the env costs);
+  with uniform random actions (drawn for all ``N`` at once, as for the task), each reset when its
+  episode ends (what a hand-written loop over the env costs);
 * **task**: the ``gym`` task's :class:`~curriculum_rl.gymnasium_task.env.GymBatchedEnv` of the
   same ``N`` envs (``vectorization=sync``), stepped with uniform random actions in [-1, 1] and
   ``reset(done)`` after each step, as the trainer's collector drives it;
@@ -32,11 +32,13 @@ from curriculum_rl.build import resolve_env_config
 
 def _bare_segment(envs: list[gym.Env], rng: np.random.Generator, steps: int) -> float:
     space = envs[0].action_space
-    low, high = space.low, space.high
+    shape = (len(envs), *space.shape)
     start = time.perf_counter()
     for _ in range(steps):
-        for env in envs:
-            _, _, terminated, truncated, _ = env.step(rng.uniform(low, high).astype(space.dtype))
+        # one draw per step for all envs, as for the task, so that sampling costs both alike
+        actions = rng.uniform(space.low, space.high, shape).astype(space.dtype)
+        for env, action in zip(envs, actions, strict=True):
+            _, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 env.reset()
     return steps * len(envs) / (time.perf_counter() - start)

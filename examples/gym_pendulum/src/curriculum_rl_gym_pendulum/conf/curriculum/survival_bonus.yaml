@@ -1,2 +1,2 @@
-# The double pendulum's start states widen stage by stage.
-name: start_noise
+# The double pendulum's survival bonus falls stage by stage to the final task's.
+name: survival_bonus

@@ -1,5 +1,5 @@
 # @package _global_
-# The inverted double pendulum from wide start states, with PPO settings that learn it in
+# The inverted double pendulum balanced for a small survival bonus, with PPO settings that learn it in
 # minutes on 2 CPU cores.
 task:
   name: double_pendulum
