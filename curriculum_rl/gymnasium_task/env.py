@@ -175,8 +175,8 @@ class _MetricAccumulator:
         self.value[rows] = np.where(first, new, self.reduce(old, new))
         self.count[rows] += 1
 
-    def episode_value(self, env_id: str, ended: np.ndarray) -> np.ndarray:
-        missing = ended & (self.count == 0)
+    def episode_value(self, env_id: str, ended: np.ndarray, unstable: np.ndarray) -> np.ndarray:
+        missing = ended & ~unstable & (self.count == 0)
         if missing.any():
             raise ValueError(
                 f"{env_id}: info key {self.spec.key!r} (metric {self.name!r}) appeared at no step "
@@ -219,7 +219,7 @@ class GymBatchedEnv:
             config.id,
             dict(config.kwargs),
             config.max_episode_steps,
-            self._reset_options(np.ones(num_envs, bool))[STAGE_OPTION]["kwargs"],
+            self._knob_settings()["kwarg"],  # built with the first stage's keywords
         )
         fns = [factory] * num_envs
         if config.vectorization == "async":
@@ -288,21 +288,20 @@ class GymBatchedEnv:
         self._check_params(params)
         self._params = params
 
-    def _reset_options(self, mask: np.ndarray) -> dict[str, Any]:
-        stage: dict[str, dict[str, Any]] = {"kwargs": {}, "attributes": {}}
-        options: dict[str, Any] = {}
+    def _knob_settings(self) -> dict[str, dict[str, Any]]:
+        """The current params by channel: ``kwarg``, ``attribute`` and ``reset`` (option) values,
+        keyed by the env's own names; knobs at ``None`` are left out."""
+        out: dict[str, dict[str, Any]] = {"kwarg": {}, "attribute": {}, "reset": {}}
         for name, value in self._params.knob_values().items():
             knob = self.config.knobs[name]
-            if value is None:
-                continue
-            key = knob.key or name
-            if knob.via == "kwarg":
-                stage["kwargs"][key] = value
-            elif knob.via == "attribute":
-                stage["attributes"][key] = value
-            else:
-                options[key] = value
-        return {**options, STAGE_OPTION: stage, "reset_mask": mask}
+            if value is not None:
+                out[knob.via][knob.key or name] = value
+        return out
+
+    def _reset_options(self, mask: np.ndarray) -> dict[str, Any]:
+        settings = self._knob_settings()
+        stage = {"kwargs": settings["kwarg"], "attributes": settings["attribute"]}
+        return {**settings["reset"], STAGE_OPTION: stage, "reset_mask": mask}
 
     def reset(self, mask: np.ndarray | None = None) -> np.ndarray:
         """Start new episodes where ``mask`` is true (all if ``None``)."""
@@ -377,7 +376,7 @@ class GymBatchedEnv:
             if spec.kind == "survived":
                 stats[name] = _threshold(survived, spec)
             elif ended.any():
-                stats[name] = by_name[name].episode_value(self.config.id, ended)
+                stats[name] = by_name[name].episode_value(self.config.id, ended, self._unstable > 0)
             else:
                 stats[name] = np.zeros(self.num_envs)
         return stats

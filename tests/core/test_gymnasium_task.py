@@ -149,13 +149,15 @@ def test_an_info_key_the_env_never_reports_is_a_clear_error():
 
 
 def test_non_finite_observations_end_the_episode_as_unstable():
-    env, _ = _env(num_envs=2, kwargs={"nan_at": 2})
+    # is_success comes only at an episode's last regular step: an unstable end need not have it
+    env, _ = _env(num_envs=2, kwargs={"nan_at": 2}, success={"key": "is_success"})
     try:
         env.reset()
         env.step(np.zeros((2, 2), np.float32))
         result = env.step(np.zeros((2, 2), np.float32))
         assert result.terminated.all() and np.isfinite(result.observation).all()
         np.testing.assert_array_equal(result.episode["unstable"], [1, 1])
+        np.testing.assert_array_equal(result.episode["success"], [0, 0])
     finally:
         env.close()
 
