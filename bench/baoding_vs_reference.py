@@ -261,7 +261,7 @@ def stage02(args: argparse.Namespace) -> None:
     save(fig, args.out or REPO / "tasks" / "baoding" / "docs" / "stage02_vs_reference.png")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="comparison", required=True)
     for name, fn in (("stage01", stage01), ("stage02", stage02)):
@@ -275,7 +275,7 @@ def main() -> None:
         if name == "stage02":
             p.add_argument("--stage", default="02_speed_30_rp", help="stage name to compare")
         p.set_defaults(fn=fn)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     args.fn(args)
 
 

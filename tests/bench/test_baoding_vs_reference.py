@@ -1,0 +1,45 @@
+"""The stage-01 comparison with the reference's own curve, on the run logs kept in the repo:
+the README's figures stay what the logs say."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+BENCH = REPO / "bench" / "baoding_vs_reference.py"
+LOGS = REPO / "tasks" / "baoding" / "docs" / "logs" / "stage01_scratch"
+
+
+def _load_bench():
+    spec = importlib.util.spec_from_file_location("baoding_vs_reference", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["baoding_vs_reference"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_window_mean_is_cut_at_the_run_end_on_both_curves():
+    bench = _load_bench()
+    frames = np.array([0.0, 100.0, 200.0])
+    values = np.array([0.0, 1.0, 2.0])
+    assert bench.window_mean(frames, values, 100.0, 0.1) == pytest.approx(1.0)
+    assert bench.window_mean(frames, values, 200.0, 0.1, upto=200.0) == pytest.approx(1.9)
+    assert np.isnan(bench.window_mean(frames, values, 200.0, 0.1))  # the curve ends at 200
+
+
+def test_stage01_logs_meet_the_issue_milestones(tmp_path, capsys):
+    bench = _load_bench()
+    if not (bench.CURVES / "01_rsi_static_tb_rollout.csv").exists():
+        pytest.skip(
+            f"the reference's curves are not at {bench.CURVES} (../shared beside the checkout)"
+        )
+    bench.main(["stage01", str(LOGS), "--out", str(tmp_path / "fig.png")])
+    out = capsys.readouterr().out
+    assert "at 0.8M frames: 0.82 x the reference (0.93 over +-10%), meets >= 0.8" in out
+    assert "at 1.6M frames: 0.99 x the reference (0.85 over +-10%), meets >= 0.8" in out
+    assert (tmp_path / "fig.png").stat().st_size > 20_000
