@@ -231,9 +231,9 @@ def stage02(args: argparse.Namespace) -> None:
     timeline_path = args.run / "timeline.csv"
     with timeline_path.open(newline="") as f:
         timeline = list(csv.DictReader(f))
-    rows = [r for r in timeline if r["stage"] == args.stage]
+    rows = [r for r in timeline if r["name"] == args.stage]
     if not rows:
-        stages = ", ".join(r["stage"] for r in timeline)
+        stages = ", ".join(r["name"] for r in timeline)
         sys.exit(f"error: stage {args.stage!r} not in {timeline_path} (stages: {stages})")
     start = float(rows[0]["start_frame"])
     metrics = read_run(args.run)
@@ -245,10 +245,25 @@ def stage02(args: argparse.Namespace) -> None:
     ref = read_reference(args.curves / "02_rsi_period_30_tb_eval_score.csv")
     rf, rv = ref["timesteps"], ref["solved_frac_score/1000"]
     print(f"run: {args.run}, stage {args.stage} from frame {start:,.0f} ({ef[-1]:,.0f} frames in)")
-    print("| frames in stage | eval solved fraction ours | reference eval/score / 1000 |")
-    print("|---|---|---|")
-    for m in MILESTONES["stage02"]:
-        print(f"| {m / 1e3:,.0f}k | {at(ef, ev, m):.3f} | {at(rf, rv, m):.3f} |")
+    # Both eval curves are noisy (the reference's: a few episodes every 10k frames; ours: 20
+    # every eval), so besides the eval nearest each milestone the mean of all evals up to that
+    # one.
+    print(
+        "| frames in stage | ours, nearest eval | reference eval/score / 1000, nearest | "
+        "ours, mean of evals so far | reference, mean of evals so far |"
+    )
+    print("|---|---|---|---|---|")
+    last = float(ef[-1])
+    marks = [m for m in MILESTONES["stage02"] if m <= last * 1.1]
+    if not marks or last > marks[-1] * 1.1:
+        marks.append(last)
+    for m in marks:
+        i, j = int(np.abs(ef - m).argmin()), int(np.abs(rf - m).argmin())
+        print(
+            f"| {m / 1e3:,.0f}k | {ev[i]:.3f} ({ef[i] / 1e3:,.0f}k) | {rv[j]:.3f} "
+            f"({rf[j] / 1e3:,.0f}k) | {ev[ef <= ef[i]].mean():.3f} | "
+            f"{rv[rf <= rf[j]].mean():.3f} |"
+        )
     fig, ax = plt.subplots(figsize=(8, 4.3))
     cut = rf <= max(ef[-1], 200_000) * 1.05
     ax.plot(rf[cut] / 1e6, rv[cut], color="0.4", label="reference eval/score / 1000")

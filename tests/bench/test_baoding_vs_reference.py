@@ -43,3 +43,27 @@ def test_stage01_logs_meet_the_issue_milestones(tmp_path, capsys):
     assert "at 0.8M frames: 0.82 x the reference (0.93 over +-10%), meets >= 0.8" in out
     assert "at 1.6M frames: 0.99 x the reference (0.85 over +-10%), meets >= 0.8" in out
     assert (tmp_path / "fig.png").stat().st_size > 20_000
+
+
+def test_stage02_compares_the_stage_s_evals_from_its_start(tmp_path, capsys):
+    bench = _load_bench()
+    if not (bench.CURVES / "02_rsi_period_30_tb_eval_score.csv").exists():
+        pytest.skip(
+            f"the reference's curves are not at {bench.CURVES} (../shared beside the checkout)"
+        )
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "timeline.csv").write_text(
+        "index,name,start_frame,end_frame,reason,metric,value,handoff,handoff_frame,handoff_value\n"
+        "0,01_hold,0,100000,,,,,,\n1,02_speed_30_rp,100000,,,,,,,\n"
+    )
+    rows = ["frames,wall_time_s,metric,value"]
+    rows += [f"{f},1.0,eval/solved_fraction,{v}" for f, v in ((50000, 0.1), (150000, 0.5))]
+    rows += [f"{f},1.0,eval/solved_fraction,{v}" for f, v in ((300000, 0.7),)]
+    (run / "metrics.csv").write_text("\n".join(rows) + "\n")
+    bench.main(["stage02", str(run), "--out", str(tmp_path / "fig.png")])
+    out = capsys.readouterr().out
+    # stage 02 starts at 100k: its evals are at 50k (0.5) and 200k (0.7) frames into it
+    assert "| 50k | 0.500 (50k) |" in out and "| 200k | 0.700 (200k) |" in out
+    assert "| 0.600 | " in out  # the mean of the stage's evals up to 200k
+    assert (tmp_path / "fig.png").exists()
