@@ -241,11 +241,12 @@ class GymBatchedEnv:
         self._half = np.where(finite, (high - low) / 2, 1.0).astype(np.float32)
         self.max_episode_steps = self._step_limit()
         self.metric_names = ("success", *config.metrics)
-        self._metrics = [
-            _MetricAccumulator(name, spec, num_envs)
-            for name, spec in {"success": config.success, **config.metrics}.items()
+        self._specs = {"success": config.success, **config.metrics}
+        self._metrics = {
+            name: _MetricAccumulator(name, spec, num_envs)
+            for name, spec in self._specs.items()
             if spec.kind == "info"
-        ]
+        }
         n = num_envs
         self.obs = np.zeros((n, self.observation_size), np.float32)
         self._done = np.ones(n, dtype=bool)
@@ -315,7 +316,7 @@ class GymBatchedEnv:
             self._done[mask] = False
             self._terminated[mask] = self._truncated[mask] = False
             self._return[mask] = self._length[mask] = self._unstable[mask] = 0.0
-            for metric in self._metrics:
+            for metric in self._metrics.values():
                 metric.start(mask)
         return self.obs.copy()
 
@@ -352,7 +353,7 @@ class GymBatchedEnv:
         self._truncated |= ended & ~self._terminated
         self._return += reward
         self._length += live
-        for metric in self._metrics:
+        for metric in self._metrics.values():
             metric.add(infos, live)
         self._done |= ended
         return StepResult(
@@ -370,13 +371,13 @@ class GymBatchedEnv:
             UNSTABLE: self._unstable.copy(),
         }
         survived = (self._truncated & ~self._terminated).astype(np.float64)
-        specs = {"success": self.config.success, **self.config.metrics}
-        by_name = {m.name: m for m in self._metrics}
-        for name, spec in specs.items():
+        for name, spec in self._specs.items():
             if spec.kind == "survived":
                 stats[name] = _threshold(survived, spec)
             elif ended.any():
-                stats[name] = by_name[name].episode_value(self.config.id, ended, self._unstable > 0)
+                stats[name] = self._metrics[name].episode_value(
+                    self.config.id, ended, self._unstable > 0
+                )
             else:
                 stats[name] = np.zeros(self.num_envs)
         return stats

@@ -62,7 +62,4 @@ def default_params(knobs: Mapping[str, KnobSpec]) -> GymParams:
 
 
 def _rebuild(signature: tuple[tuple[str, Any], ...], values: dict[str, Any]) -> GymParams:
-    cls = _CLASSES.get(signature)
-    if cls is None:
-        cls = params_type({name: KnobSpec(default=default) for name, default in signature})
-    return cls(**values)
+    return params_type({name: KnobSpec(default=default) for name, default in signature})(**values)

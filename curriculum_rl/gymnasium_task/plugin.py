@@ -19,7 +19,7 @@ from curriculum_rl.curriculum.generators import (
     single_stage,
     stages_from_entries,
 )
-from curriculum_rl.curriculum.stage import Stage
+from curriculum_rl.curriculum.stage import Stage, replace_params
 from curriculum_rl.gymnasium_task.config import GymEnvConfig, check_config
 from curriculum_rl.gymnasium_task.env import make_env
 from curriculum_rl.gymnasium_task.params import GymParams, default_params
@@ -120,17 +120,11 @@ def gym_task(
         primary_metric="success",
         curricula={"none": none, "schedule": schedule, **dict(curricula or {})},
         default_curriculum=default_curriculum,
-        variants={k: _replace(base, v) for k, v in (variants or {}).items()},
+        variants={k: replace_params(base, v) for k, v in (variants or {}).items()},
         config_dir=config_dir,
         env_config_default=config,
         default_params=lambda env_config: default_params(env_config.knobs),
     )
-
-
-def _replace(base: GymParams, values: Mapping[str, Any]) -> GymParams:
-    from curriculum_rl.curriculum.stage import replace_params
-
-    return replace_params(base, values)
 
 
 PLUGIN = gym_task(
