@@ -134,16 +134,19 @@ def resolve_resume(cfg: Any, run_dir: str | Path) -> str | None:
     return str(resume) if resume else None
 
 
-def check_start_options(cfg: Any) -> str:
-    """Check that ``init_from`` comes without ``resume``; returns the hand-off mode (its value
-    is checked by ``validate_config`` and :class:`StageTransition`)."""
-    handoff = str(cfg.curriculum.get("handoff", "best"))
-    if cfg.get("init_from") and cfg.get("resume") and cfg.resume != "auto":
+def check_resume_source(cfg: Any, resumed: Mapping[str, Any]) -> None:
+    """Refuse ``init_from`` with ``resume`` of a run it did not start (``resumed``: that
+    checkpoint's payload).
+
+    A run started with ``init_from`` keeps it in its saved config, so resuming it (or a requeue
+    with ``resume=auto`` and the same command line) names the same source: that is no conflict.
+    """
+    init_from = cfg.get("init_from")
+    if init_from and resumed["config"].get("init_from") != init_from:
         raise ConfigError(
-            f"init_from={cfg.init_from} starts a new run and resume={cfg.resume} continues one: "
+            f"init_from={init_from} starts a new run and resume={cfg.resume} continues one: "
             "give one of them"
         )
-    return handoff
 
 
 def architecture_changes(

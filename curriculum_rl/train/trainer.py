@@ -66,7 +66,7 @@ from curriculum_rl.train.learner import (
     Learner,
     StageBest,
     adopt_architecture,
-    check_start_options,
+    check_resume_source,
     resolve_resume,
 )
 from curriculum_rl.train.plots import curve_metrics, plot_learning_curve
@@ -143,7 +143,7 @@ class Trainer:
         self.plugin: TaskPlugin = load_task(cfg.task.name)
         self.env_config = resolve_env_config(self.plugin, cfg.task.get("env"))
         self.curriculum: Curriculum = build_curriculum(self.plugin, cfg.curriculum, self.env_config)
-        handoff = check_start_options(cfg)
+        handoff = str(cfg.curriculum.get("handoff", "best"))  # checked by validate_config
         cfg, init_source = self._starting_point(cfg)
         self.cfg = cfg
         self.base_algo = to_container(cfg.algo)
@@ -229,6 +229,7 @@ class Trainer:
                 )
         else:
             path, payload = load_checkpoint(resume)
+        check_resume_source(cfg, payload)
         self.resume_payload, self._resume_path = payload, path
         if payload["config"].get("init_from"):
             # a run started from another run's weights keeps that checkpoint's sizes

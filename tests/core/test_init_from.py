@@ -125,6 +125,11 @@ def test_init_from_with_resume_is_an_error_but_resume_auto_continues_its_own_run
     train(cfg_of("total_frames=800", f"init_from={source}", "resume=auto"), run)  # a requeue
     kinds = [e["event"] for e in load_events(run / "events.jsonl")]
     assert kinds.count("init_from") == 1 and kinds.count("resume") == 1
+    # resume=<dir> of that run: its saved config names the same init_from, no conflict
+    out = run_cli("task=pointmass", f"resume={run}", "total_frames=1200", check=False)
+    assert out.returncode == 0, out.stderr
+    kinds = [e["event"] for e in load_events(run / "events.jsonl")]
+    assert kinds.count("init_from") == 1 and kinds.count("resume") == 2
 
 
 def test_start_stage_without_init_from_by_name_or_index_and_unknown_names(tmp_path):
