@@ -19,7 +19,8 @@ The final task is each run's curriculum's last stage; the script refuses runs wh
 Usage::
 
     curriculum-rl -m task=hand_pose curriculum=none,target_distance seed=0,1,2 total_frames=...
-    python bench/ablation.py runs/multirun/<time> --out tasks/hand_pose/docs/ablation_hand_pose.png
+    python bench/ablation.py runs/multirun/<time> \\
+        --out curriculum_rl_tasks/hand_pose/docs/ablation_hand_pose.png
 """
 
 from __future__ import annotations
@@ -110,7 +111,7 @@ def evaluate_grid(
 ) -> tuple[str, str, list[RunResult]]:
     """Evaluate every run's latest checkpoint on the common final task: ``(task, final stage
     name, results)``."""
-    from curriculum_rl.commands import load_checkpoint_context
+    from curriculum_rl.train.checkpoint import load_checkpoint_context
     from curriculum_rl.train.evaluation import EvalResult, run_episodes
 
     torch.set_num_threads(1)
@@ -136,14 +137,14 @@ def evaluate_grid(
             env.close()
         summary = EvalResult(stats, ctx.plugin.condition_names).summary("")
         metric = ctx.plugin.primary_metric
-        config = ctx.payload["config"]
+        config = ctx.state.config
         timeline = _timeline(run)
         results.append(
             RunResult(
                 run=run,
                 curriculum=str(config["curriculum"]["name"]),
                 seed=int(config["seed"]),
-                frames=int(ctx.payload["counters"]["frames"]),
+                frames=int(ctx.state.counters.frames),
                 stages_entered=len(timeline),
                 first_promotion=int(timeline[1]["start_frame"]) if len(timeline) > 1 else None,
                 wall_clock_s=_wall_clock(run),

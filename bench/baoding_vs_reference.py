@@ -223,7 +223,10 @@ def stage01(args: argparse.Namespace) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Baoding SDS step 01 from scratch, the paper's settings: ours vs the reference")
-    save(fig, args.out or REPO / "tasks" / "baoding" / "docs" / "stage01_vs_reference.png")
+    save(
+        fig,
+        args.out or REPO / "curriculum_rl_tasks" / "baoding" / "docs" / "stage01_vs_reference.png",
+    )
 
 
 def stage02(args: argparse.Namespace) -> None:
@@ -273,7 +276,10 @@ def stage02(args: argparse.Namespace) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("Baoding SDS step 02 from the authors' step-01 policy: ours vs the reference")
-    save(fig, args.out or REPO / "tasks" / "baoding" / "docs" / "stage02_vs_reference.png")
+    save(
+        fig,
+        args.out or REPO / "curriculum_rl_tasks" / "baoding" / "docs" / "stage02_vs_reference.png",
+    )
 
 
 def main(argv: list[str] | None = None) -> None:

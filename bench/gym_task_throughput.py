@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 from curriculum_rl import load_task
-from curriculum_rl.build import resolve_env_config
+from curriculum_rl.run_objects import resolve_env_config
 
 
 def _bare_segment(envs: list[gym.Env], rng: np.random.Generator, steps: int) -> float:

@@ -102,8 +102,8 @@ def vecnormalize_of(model: Path, given: str | None) -> Path:
 def evaluate_ours(
     model: Path, vecnorm: Path, params: Any, episodes: int, seed: int, env_overrides: list[str]
 ) -> dict[str, Any]:
-    from curriculum_rl.commands import load_checkpoint_context
     from curriculum_rl.interop.sb3 import import_sb3
+    from curriculum_rl.train.checkpoint import load_checkpoint_context
     from curriculum_rl.train.evaluation import run_episodes
 
     torch.set_num_threads(1)

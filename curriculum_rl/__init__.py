@@ -2,10 +2,11 @@
 
 The public API of the generic core (importing it loads no simulator and no torch):
 
-* curricula: :class:`Stage`, :class:`Curriculum`, :class:`StageTransition`, promotion criteria
-  (:class:`MetricThreshold`, :class:`Plateau`, :class:`FrameBudget`, :class:`AnyOf`,
-  :class:`AllOf`, :class:`Never`), stage generators (:func:`stages_from_entries`,
-  :func:`sds_shape`, :func:`single_stage`, :class:`PromotionDefaults`);
+* curricula: :class:`Stage`, :class:`Curriculum` (its :class:`Outcome`), :class:`StageTransition`
+  (its :class:`TransitionPlan`), promotion criteria (:class:`MetricThreshold`, :class:`Plateau`,
+  :class:`FrameBudget`, :class:`AnyOf`, :class:`AllOf`, :class:`Never`), stage generators
+  (:func:`stages_from_entries`, :func:`sds_shape`, :func:`single_stage`,
+  :class:`PromotionDefaults`);
 * tasks: :class:`TaskPlugin`, :class:`MetricSpec`, :func:`list_tasks`, :func:`load_task`;
 * environments: the :class:`BatchedEnv` protocol and :class:`StepResult`.
 """
@@ -21,7 +22,12 @@ from curriculum_rl.curriculum.criteria import (
     PromotionCriterion,
     criterion_from_config,
 )
-from curriculum_rl.curriculum.curriculum import Curriculum, CurriculumDecision, StageRecord
+from curriculum_rl.curriculum.curriculum import (
+    Curriculum,
+    CurriculumDecision,
+    Outcome,
+    StageRecord,
+)
 from curriculum_rl.curriculum.generators import (
     PromotionDefaults,
     SDSKnobs,
@@ -31,7 +37,7 @@ from curriculum_rl.curriculum.generators import (
 )
 from curriculum_rl.curriculum.stage import Stage, replace_params
 from curriculum_rl.curriculum.table import format_stage_table
-from curriculum_rl.curriculum.transition import StageTransition
+from curriculum_rl.curriculum.transition import StageTransition, TransitionPlan
 from curriculum_rl.envs.batched import BatchedEnv, StepResult
 from curriculum_rl.registry import MetricSpec, TaskPlugin, list_tasks, load_task
 
@@ -48,6 +54,7 @@ __all__ = [
     "MetricSpec",
     "MetricThreshold",
     "Never",
+    "Outcome",
     "Plateau",
     "PromotionCriterion",
     "PromotionDefaults",
@@ -57,6 +64,7 @@ __all__ = [
     "StageTransition",
     "StepResult",
     "TaskPlugin",
+    "TransitionPlan",
     "criterion_from_config",
     "format_stage_table",
     "list_tasks",

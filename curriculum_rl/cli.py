@@ -17,74 +17,18 @@ task, curriculum and checkpoint errors are reported as one clear line, not a tra
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
 import logging
 import sys
-import typing
 from pathlib import Path
 from typing import Any
 
-from curriculum_rl.build import ConfigError
-from curriculum_rl.config.schema import Config, register_configs
+from curriculum_rl.config.errors import ConfigError
+from curriculum_rl.config.overrides import check_override_keys, open_subtrees
+from curriculum_rl.config.schema import register_configs
 from curriculum_rl.registry import BrokenPluginError, TaskNotFoundError, list_tasks, load_task
 
 # Errors that are the user's to fix: one line, no traceback, exit code 2.
 _USER_ERRORS = (ConfigError, TaskNotFoundError, BrokenPluginError)
-_GROUPS = {"task", "curriculum", "algo", "collector", "eval", "logger", "checkpoint"}
-# Subtrees whose keys are validated later against the plugin's own types.
-_FREE = {("task", "env"), ("curriculum", "params"), ("curriculum", "stages")}
-
-
-def _nested_schema(cls: type, name: str) -> type | None:
-    hint = typing.get_type_hints(cls).get(name)
-    return hint if isinstance(hint, type) and dataclasses.is_dataclass(hint) else None
-
-
-def check_override_keys(overrides: list[str]) -> None:
-    """Fail fast on override keys the schema does not have, naming the valid ones."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    try:
-        parsed = OverridesParser.create().parse_overrides(overrides)
-    except Exception as exc:
-        raise ConfigError(f"cannot parse overrides {overrides}: {exc}") from exc
-    for override in parsed:
-        key = override.key_or_group
-        if key.startswith("hydra") or override.package is not None:
-            continue
-        parts = key.split(".")
-        if len(parts) == 1 and parts[0] in _GROUPS | {"task_curriculum"}:
-            continue  # a config-group choice: Hydra checks it and lists the options
-        cls: type | None = Config
-        for depth, part in enumerate(parts):
-            if tuple(parts[:depth]) in _FREE or cls is None:
-                break
-            fields = [f.name for f in dataclasses.fields(cls)]
-            if part not in fields:
-                where = ".".join(parts[:depth]) or "the top level"
-                close = difflib.get_close_matches(part, fields, n=3)
-                hint = f" (did you mean {', '.join(close)}?)" if close else ""
-                raise ConfigError(
-                    f"unknown config key '{key}'{hint}; keys of {where}: {', '.join(fields)}"
-                )
-            cls = _nested_schema(cls, part)
-
-
-def open_subtrees(overrides: list[str]) -> list[str]:
-    """Let ``task.env.*`` and ``curriculum.params.*`` set keys the presets do not list.
-
-    Those subtrees are typed by the task plugin, not by the core schema; their keys are
-    checked against the plugin's own types when the run is built (naming the valid keys), so
-    the command line needs no ``+``/``++`` prefixes for them.
-    """
-    out = []
-    for item in overrides:
-        key = item.split("=", 1)[0]
-        if "=" in item and key.startswith(("task.env.", "curriculum.params.")):
-            item = "++" + item
-        out.append(item)
-    return out
 
 
 def print_tasks() -> None:
@@ -108,11 +52,9 @@ def print_tasks() -> None:
 
 def _run(cfg: Any, run_dir: Path | None = None) -> Any:
     """Carry out ``cfg.mode``; ``run_dir`` defaults to Hydra's output directory."""
-    from curriculum_rl import commands
-
     mode = cfg.mode
     if mode == "show":
-        return commands.show(cfg)
+        return show(cfg)
     if run_dir is None:
         from hydra.core.hydra_config import HydraConfig
 
@@ -132,9 +74,9 @@ def _run(cfg: Any, run_dir: Path | None = None) -> Any:
 
             given = OverridesParser.create().parse_overrides(overrides)
             check_init_from(cfg, Path(run_dir), {o.key_or_group for o in given})
-        return commands.train_command(cfg, Path(run_dir))
+        return train_command(cfg, Path(run_dir))
     if mode == "eval":
-        return commands.evaluate_command(cfg, Path(run_dir))
+        return evaluate_command(cfg, Path(run_dir))
     raise ConfigError(f"mode={mode!r}; choices: train, show, eval")
 
 
@@ -149,13 +91,129 @@ def _resumed(cfg: Any, run_dir: Path, overrides: list[str]) -> Any:
     if not source:
         return cfg
     if cfg.resume == "auto":
-        path, payload, _ = load_newest_readable(run_dir / "checkpoints")
+        path, state, _ = load_newest_readable(run_dir / "checkpoints")
     else:
-        path, payload = load_checkpoint(source)
-    merged, changes = resumed_config(cfg, payload["config"], overrides)
+        path, state = load_checkpoint(source)
+    merged, changes = resumed_config(cfg, state.config, overrides)
     changed = f" with {describe_changes(changes)}" if changes else ", unchanged"
     logging.getLogger(__name__).info("resume: the config saved in %s%s", path, changed)
     return merged
+
+
+# ----------------------------------------------------------------- the modes
+def show(cfg: Any) -> str:
+    """Print (and return) the resolved stage table of ``task`` × ``curriculum``."""
+    from curriculum_rl.curriculum.table import format_stage_table
+    from curriculum_rl.run_objects import build_curriculum, resolve_env_config
+
+    plugin = load_task(cfg.task.name)
+    env_config = resolve_env_config(plugin, cfg.task.get("env"))
+    curriculum = build_curriculum(plugin, cfg.curriculum, env_config)
+    name = plugin.default_curriculum if cfg.curriculum.name == "default" else cfg.curriculum.name
+    header = (
+        f"task {plugin.name} · curriculum {name} · {len(curriculum.stages)} stages · "
+        f"after the last stage: {curriculum.after_last}"
+    )
+    text = f"{header}\n\n{format_stage_table(curriculum.stages)}"
+    print(text)
+    return text
+
+
+def train_command(cfg: Any, run_dir: Path) -> Any:
+    """Train, then print where the run ended."""
+    from curriculum_rl.train.trainer import train
+
+    result = train(cfg, run_dir)
+    print(
+        f"run {result.run_dir}: {result.frames} frames, stage {result.stage} "
+        f"({result.stage_name}), curriculum finished: {result.curriculum_finished}"
+    )
+    return result
+
+
+def evaluate_command(cfg: Any, run_dir: Path) -> dict[str, float]:
+    """Evaluate a checkpoint on a variant; print mean ± SEM overall and per condition."""
+    import json
+
+    import torch
+
+    from curriculum_rl.train.checkpoint import load_checkpoint_context
+    from curriculum_rl.train.evaluation import EvalResult, run_episodes
+    from curriculum_rl.video import record_video
+
+    e = cfg.evaluate
+    target = e.checkpoint or cfg.get("resume")
+    if not target:
+        raise ConfigError("mode=eval needs evaluate.checkpoint=<checkpoint file or run directory>")
+    ctx = load_checkpoint_context(target)
+    path, actor, plugin, env_config = ctx.path, ctx.actor, ctx.plugin, ctx.env_config
+    if ctx.task != cfg.task.name:
+        raise ConfigError(
+            f"checkpoint {path} was trained on task {ctx.task!r}, not {cfg.task.name!r}"
+        )
+    label, params = ctx.variant(str(e.on))
+    env = ctx.make_env(int(e.num_envs), params, int(e.seed))
+    torch.set_num_threads(1)
+    try:
+        env.set_params(params)
+        stats = run_episodes(env, actor, int(e.episodes), int(e.seed))
+    finally:
+        env.close()
+    result = EvalResult(stats, plugin.condition_names)
+    summary = result.summary("")
+    out_dir = Path(e.out_dir) if e.out_dir else path.parent.parent / "eval" / label
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "summary.json").write_text(
+        json.dumps(
+            {
+                "checkpoint": str(path),
+                "on": label,
+                "episodes": len(stats["episode_length"]),
+                "metrics": summary,
+            },
+            indent=2,
+        )
+    )
+    _write_episodes_csv(out_dir / "episodes.csv", stats)
+    print(_format_summary(plugin, label, path, summary, len(stats["episode_length"])))
+    if e.video:
+        video = record_video(
+            plugin, actor, params, env_config, int(e.seed), out_dir / "episode.mp4"
+        )
+        print(f"video: {video}")
+    print(f"results: {out_dir}")
+    return summary
+
+
+def _write_episodes_csv(path: Path, stats: dict[str, Any]) -> None:
+    import numpy as np
+
+    keys = list(stats)
+    rows = np.stack([stats[k] for k in keys], axis=1)
+    header = ",".join(["episode", *keys])
+    lines = [header] + [
+        ",".join([str(i), *(f"{v:.6g}" for v in row)]) for i, row in enumerate(rows)
+    ]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _format_summary(plugin: Any, label: str, path: Path, summary: dict[str, float], n: int) -> str:
+    lines = [f"{plugin.name} on {label}: {n} episodes, checkpoint {path}"]
+    names = [m.name for m in plugin.metrics] + ["episode_length", "episode_return"]
+    for name in names:
+        if name in summary:
+            lines.append(
+                f"  {name:<18} {summary[name]:.4f} "
+                f"± {summary.get(name + '_sem', float('nan')):.4f} (SEM)"
+            )
+    for cname in plugin.condition_names:
+        key = f"{cname}/{plugin.primary_metric}"
+        if key in summary:
+            lines.append(
+                f"  {cname:<6} {plugin.primary_metric} {summary[key]:.4f} "
+                f"({int(summary[cname + '/episodes'])} episodes)"
+            )
+    return "\n".join(lines)
 
 
 def import_sb3_main(argv: list[str]) -> None:

@@ -12,7 +12,11 @@ import math
 from pathlib import Path
 
 from curriculum_rl.curriculum.criteria import criterion_progress
-from curriculum_rl.train.checkpoint import CheckpointError, load_newest_readable
+from curriculum_rl.train.checkpoint import (
+    CheckpointError,
+    load_checkpoint_context,
+    load_newest_readable,
+)
 from curriculum_rl.train.run_dir import load_events, read_metrics
 
 
@@ -40,30 +44,26 @@ def _latest_eval(run: Path, primary: str) -> tuple[int, list[str]] | None:
 
 def run_status(run_dir: str | Path) -> str:
     """The status text of a run directory (raises ``CheckpointError`` without a checkpoint)."""
-    from curriculum_rl.commands import load_checkpoint_context
-
     run = Path(run_dir).expanduser()
     checkpoints = run / "checkpoints"
     if not checkpoints.is_dir():
         raise CheckpointError(f"{run} is not a run directory with checkpoints/")
-    path, payload, _ = load_newest_readable(checkpoints)
+    path, _, _ = load_newest_readable(checkpoints)
     ctx = load_checkpoint_context(path)
-    cur, counters = ctx.curriculum, payload["counters"]
+    cur, counters = ctx.curriculum, ctx.state.counters
     stage = cur.stage
     lines = [
-        f"run {run}: task {ctx.task}, curriculum {payload['config']['curriculum']['name']} "
+        f"run {run}: task {ctx.task}, curriculum {ctx.state.config['curriculum']['name']} "
         f"({len(cur.stages)} stages)",
-        f"checkpoint {path.name}: {counters['frames']:,} frames, "
-        f"{_duration(counters['wall_time_s'])} of training",
-        f"stage {cur.index} {stage.name}: {counters['frames_in_stage']:,} frames in the stage",
+        f"checkpoint {path.name}: {counters.frames:,} frames, "
+        f"{_duration(counters.wall_time_s)} of training",
+        f"stage {cur.index} {stage.name}: {counters.frames_in_stage:,} frames in the stage",
     ]
     if cur.mastered_last:
         then = "the run stopped" if cur.after_last == "stop" else "training on to total_frames"
         lines.append(f"the last stage is mastered; {then}")
     else:
-        lines.append(
-            f"promotion: {criterion_progress(stage.criterion, counters['frames_in_stage'])}"
-        )
+        lines.append(f"promotion: {criterion_progress(stage.criterion, counters.frames_in_stage)}")
         lines.append(f"  (when {stage.criterion.describe()})")
     latest = _latest_eval(run, ctx.plugin.primary_metric)
     if latest is not None:

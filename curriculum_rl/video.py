@@ -56,3 +56,26 @@ def write_video(frames: list[np.ndarray], out: Path, fps: int) -> Path:
         path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0
     )
     return path
+
+
+def record_video(
+    plugin: Any, actor: Any, params: Any, env_config: Any, seed: int, out: Path
+) -> Path:
+    """Render one deterministic episode to a video (MP4, or GIF where no ffmpeg can run; see
+    :func:`write_video`)."""
+    from curriculum_rl.config.errors import ConfigError
+    from curriculum_rl.envs.rendering import close_all_renderers
+    from curriculum_rl.train.evaluation import run_episodes
+
+    if plugin.render is None:
+        raise ConfigError(f"task {plugin.name!r} has no renderer; evaluate.video is unavailable")
+    env = plugin.make_env(1, params, env_config, seed)
+    frames: list[np.ndarray] = []
+    try:
+        env.set_params(params)
+        run_episodes(env, actor, 1, seed, on_step=lambda _: frames.append(plugin.render(env, 0)))
+        fps = video_fps(env)
+    finally:
+        close_all_renderers()  # while the GL context still exists (not at interpreter exit)
+        env.close()
+    return write_video(frames, out, fps)

@@ -29,7 +29,7 @@ def compose(overrides: list[str]) -> DictConfig:
     from hydra import compose as hydra_compose
     from hydra import initialize_config_module
 
-    from curriculum_rl.cli import open_subtrees
+    from curriculum_rl.config.overrides import open_subtrees
     from curriculum_rl.config.schema import register_configs
 
     register_configs()

@@ -2,25 +2,27 @@
 
 Modules (each imported on first use, so ``import curriculum_rl.analysis`` stays cheap):
 
-==============  ============================================================================
-``dataset``     the HDF5 rollout format (documented there): :class:`RolloutWriter`
-                (``writer``), :class:`RolloutDataset` (``reader``), JSON/CSV (``results``)
-``recorder``    :func:`record_rollouts`: a checkpoint's deterministic rollouts into a dataset
-``presets``     named recordings (``baoding_sv``, ``baoding_lv``, a plugin's own)
-``synergies``   PCA, 85%/95% dimensionality, Table 3 (:func:`synergy_table`)
-``csi``         control subspace inactivation: projectors and the sweep driver
-``csi_runner``  CSI in the simulator (:func:`simulate_csi`, :func:`run_csi`)
-``muscles``     active muscles vs activation threshold
-``tangling``    tangling Q per time step, per episode, per layer
-``embedding``   3D UMAP of each layer, coloured by condition and phase (needs umap-learn)
-``signals``     which recorded signal is read: clipped action, muscle excitation (``ctrl``)
-``decoding``    linear/logistic decoding per layer
-``direction``   rotation-direction decoding from pose PCs
-``figures``     matplotlib figures for each analysis (PNG)
-``pipeline``    one function per analysis writing numbers + figure into a directory
-``report``      :func:`make_report`: everything over one checkpoint, with an index
-``cli``         the ``curriculum-rl-analyze`` command
-==============  ============================================================================
+=====================  =============================================================================
+``dataset``            the HDF5 rollout format (documented there): :class:`RolloutWriter`
+                       (``writer``), :class:`RolloutDataset` (``reader``), JSON/CSV (``results``)
+``recorder``           :func:`record_rollouts`: a checkpoint's deterministic rollouts into a dataset
+``presets``            named recordings (``baoding_sv``, ``baoding_lv``, a plugin's own)
+``synergies``          PCA, 85%/95% dimensionality, Table 3 (:func:`synergy_table`)
+``csi``                control subspace inactivation: projectors and the sweep driver
+``csi_runner``         CSI in the simulator (:func:`simulate_csi`, :func:`run_csi`)
+``muscles``            active muscles vs activation threshold
+``tangling``           tangling Q per time step, per episode, per layer
+``embedding``          3D UMAP of each layer, coloured by condition and phase (needs umap-learn)
+``signals``            which recorded signal is read: clipped action, muscle excitation (``ctrl``)
+``decoding``           linear/logistic decoding per layer
+``direction``          rotation-direction decoding from pose PCs
+``figures``            matplotlib figures for each analysis (PNG)
+``report_sections``    the report's sections: one function per analysis writing numbers
+                       + figure into a directory (each ``curriculum-rl-analyze`` analysis command)
+``report``             :func:`make_report`: everything over one checkpoint, with an index
+``cli``                the ``curriculum-rl-analyze`` command
+``extra``              the ``analysis`` extra's packages; the one-line error when one is missing
+=====================  =============================================================================
 
 Example:
     >>> from curriculum_rl.analysis import RolloutDataset, synergy_table  # doctest: +SKIP
@@ -79,7 +81,17 @@ _EXPORTS = {
     "report": ("make_report",),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
-_MODULES = (*_EXPORTS, "figures", "pipeline", "cli", "writer", "reader", "results", "signals")
+_MODULES = (
+    *_EXPORTS,
+    "figures",
+    "report_sections",
+    "cli",
+    "extra",
+    "writer",
+    "reader",
+    "results",
+    "signals",
+)
 
 __all__ = sorted(_WHERE)
 

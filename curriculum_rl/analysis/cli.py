@@ -13,8 +13,8 @@ Subcommands (``curriculum-rl-analyze <command> --help`` for all options)::
     report    CHECKPOINT --out DIR [--dataset DATASET | --preset P | --on V]
 
 Every analysis writes JSON and CSV numbers and a PNG figure into its output directory and prints
-a short summary; errors (missing checkpoint, missing field, unknown preset) print one line and
-exit with status 2.
+a short summary; errors (missing checkpoint, missing field, unknown preset, a package of the
+``analysis`` extra not installed) print one line and exit with status 2.
 """
 
 from __future__ import annotations
@@ -103,13 +103,13 @@ def _presets(args: argparse.Namespace) -> None:
 
 
 def _dataset(args: argparse.Namespace) -> Any:
-    from curriculum_rl.analysis.pipeline import open_dataset
+    from curriculum_rl.analysis.report_sections import open_dataset
 
     return open_dataset(args.dataset)
 
 
 def _synergies(args: argparse.Namespace) -> None:
-    from curriculum_rl.analysis.pipeline import run_synergies
+    from curriculum_rl.analysis.report_sections import run_synergies
 
     section = run_synergies(
         _dataset(args),
@@ -121,7 +121,7 @@ def _synergies(args: argparse.Namespace) -> None:
 
 
 def _muscles(args: argparse.Namespace) -> None:
-    from curriculum_rl.analysis.pipeline import run_muscles
+    from curriculum_rl.analysis.report_sections import run_muscles
 
     section = run_muscles(
         _dataset(args),
@@ -134,14 +134,14 @@ def _muscles(args: argparse.Namespace) -> None:
 
 
 def _tangling(args: argparse.Namespace) -> None:
-    from curriculum_rl.analysis.pipeline import run_tangling
+    from curriculum_rl.analysis.report_sections import run_tangling
 
     layers = args.layers.split(",") if args.layers else None
     _say(run_tangling(_dataset(args), args.out, layers=layers, frequency=args.frequency).lines)
 
 
 def _umap(args: argparse.Namespace) -> None:
-    from curriculum_rl.analysis.pipeline import run_umap
+    from curriculum_rl.analysis.report_sections import run_umap
 
     section = run_umap(
         _dataset(args),
@@ -154,7 +154,7 @@ def _umap(args: argparse.Namespace) -> None:
 
 
 def _decode(args: argparse.Namespace) -> None:
-    from curriculum_rl.analysis.pipeline import AnalysisError, run_decoding, run_direction
+    from curriculum_rl.analysis.report_sections import AnalysisError, run_decoding, run_direction
 
     ds = _dataset(args)
     section = run_decoding(
@@ -180,7 +180,7 @@ def _decode(args: argparse.Namespace) -> None:
 
 def _csi(args: argparse.Namespace) -> None:
     from curriculum_rl.analysis.csi_runner import run_csi
-    from curriculum_rl.analysis.pipeline import open_dataset
+    from curriculum_rl.analysis.report_sections import open_dataset
 
     def progress(order: str, k: int, mean: float, sem: float) -> None:
         print(f"csi {order} k={k}: {mean:.3f} ± {sem:.3f}", file=sys.stderr, flush=True)
@@ -406,6 +406,23 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"curriculum-rl-analyze {args.command}: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except ModuleNotFoundError as exc:  # a package of the analysis extra: one line, not a trace
+        from curriculum_rl.analysis.extra import (
+            MissingAnalysisDependency,
+            extra_package,
+            missing_message,
+        )
+
+        package = extra_package(exc)
+        if package is None or args.debug:
+            raise
+        command = f"curriculum-rl-analyze {args.command}"
+        if isinstance(exc, MissingAnalysisDependency):
+            line = str(exc)  # names the module that needs it and the install command
+        else:
+            line = missing_message("this command", package)
+        print(f"{command}: error: {line}", file=sys.stderr)
         return EXIT_USAGE
     return 0
 

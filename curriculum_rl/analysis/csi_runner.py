@@ -38,9 +38,14 @@ from curriculum_rl.analysis.csi import (
     action_pca,
     csi_sweep,
 )
-from curriculum_rl.analysis.pipeline import AnalysisError, Section, output_files, require_field
 from curriculum_rl.analysis.reader import RolloutDataset
 from curriculum_rl.analysis.recorder import checkpoint_context
+from curriculum_rl.analysis.report_sections import (
+    AnalysisError,
+    Section,
+    output_files,
+    require_field,
+)
 from curriculum_rl.analysis.results import write_csv, write_json
 from curriculum_rl.analysis.synergies import PCAResult, dimensionality
 

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from curriculum_rl.analysis.dataset import EpisodeSelection, RolloutDataset, write_csv, write_json
+from curriculum_rl.analysis.extra import required_for
 from curriculum_rl.analysis.signals import read_layer
 from curriculum_rl.analysis.synergies import Quantity, quantity_available, read_quantity
 
@@ -63,6 +64,7 @@ DEFAULT_EPISODE_TARGETS = (
 DEFAULT_STEP_TARGETS: dict[str, Quantity] = {"joint_position": "qpos", "joint_velocity": "qvel"}
 RANDOM_STATE = 42
 N_SPLITS = 5
+NEEDED_BY = "decoding (curriculum_rl.analysis.decoding)"  # of scikit-learn and threadpoolctl
 
 
 @dataclass(frozen=True)
@@ -132,7 +134,8 @@ def _small_problem_threads(x: np.ndarray) -> Any:
     an 800 x 600 logistic fit 10-25x slower; large fits keep the default."""
     from contextlib import nullcontext
 
-    from threadpoolctl import threadpool_limits
+    with required_for(NEEDED_BY):
+        from threadpoolctl import threadpool_limits
 
     return threadpool_limits(1) if x.size < 5_000_000 else nullcontext()
 
@@ -180,8 +183,9 @@ def linear_decoding(
         solver: ``"gram"`` (default; least squares from per-fold Gram matrices, ~10x faster on
             200k rows, same answer to ~1e-9) or ``"sklearn"`` (``LinearRegression`` per fold).
     """
-    from sklearn.metrics import r2_score
-    from sklearn.model_selection import KFold
+    with required_for(NEEDED_BY):
+        from sklearn.metrics import r2_score
+        from sklearn.model_selection import KFold
 
     x = np.asarray(x, dtype=np.float64).reshape(len(x), -1)
     y2 = np.asarray(y, dtype=np.float64).reshape(len(y), -1)
@@ -193,7 +197,8 @@ def linear_decoding(
         preds = _gram_ols_predictions(x, y2, folds)
         y2 = y2 - y2.mean(axis=0)  # the predictions are in the globally centred frame
     elif solver == "sklearn":
-        from sklearn.linear_model import LinearRegression
+        with required_for(NEEDED_BY):
+            from sklearn.linear_model import LinearRegression
 
         with _small_problem_threads(x):
             preds = [LinearRegression().fit(x[tr], y2[tr]).predict(x[te]) for tr, te in folds]
@@ -207,9 +212,10 @@ def linear_decoding(
 
 
 def _logistic(standardize: bool, max_iter: int) -> Any:
-    from sklearn.linear_model import LogisticRegression
-    from sklearn.pipeline import make_pipeline
-    from sklearn.preprocessing import StandardScaler
+    with required_for(NEEDED_BY):
+        from sklearn.linear_model import LogisticRegression
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
 
     model = LogisticRegression(max_iter=max_iter)
     return make_pipeline(StandardScaler(), model) if standardize else model
@@ -234,7 +240,8 @@ def logistic_decoding(
     ``KFold``, ``standardize=True`` a ``StandardScaler`` fitted in each training fold, and
     ``groups`` folds holding out whole groups (shuffled with ``random_state``).
     """
-    from sklearn.model_selection import KFold, StratifiedKFold
+    with required_for(NEEDED_BY):
+        from sklearn.model_selection import KFold, StratifiedKFold
 
     x = np.asarray(x, dtype=np.float64).reshape(len(x), -1)
     labels = np.asarray(labels)

@@ -110,7 +110,8 @@ def resolve_preset(plugin: Any, name: str, curriculum: Any = None) -> Preset:
 def _resolves(plugin: Any, curriculum: Any, variant: str) -> bool:
     if curriculum is None:
         return variant in plugin.variants
-    from curriculum_rl.build import ConfigError, resolve_variant
+    from curriculum_rl.config.errors import ConfigError
+    from curriculum_rl.run_objects import resolve_variant
 
     try:
         resolve_variant(plugin, curriculum, variant)

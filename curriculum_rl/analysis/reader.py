@@ -8,9 +8,9 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-import h5py
 import numpy as np
 
+from curriculum_rl.analysis.extra import required_for
 from curriculum_rl.analysis.rollout_format import (
     CACHE_BYTES,
     CACHE_SLOTS,
@@ -18,6 +18,9 @@ from curriculum_rl.analysis.rollout_format import (
     EpisodeSelection,
     decode_key,
 )
+
+with required_for("reading and writing rollout datasets (curriculum_rl.analysis.dataset)"):
+    import h5py
 
 
 def _decode_attr(value: Any) -> Any:

@@ -168,7 +168,7 @@ def _stats(values: list[float]) -> tuple[float, float]:
 
 def checkpoint_context(checkpoint: Any) -> Any:
     """A ``CheckpointContext`` from a checkpoint file or run directory (or pass one through)."""
-    from curriculum_rl.commands import CheckpointContext, load_checkpoint_context
+    from curriculum_rl.train.checkpoint import CheckpointContext, load_checkpoint_context
 
     if isinstance(checkpoint, CheckpointContext):
         return checkpoint
@@ -280,7 +280,7 @@ def record_rollouts(
             "metrics": [m.name for m in plugin.metrics],
             "recordable": has_step_record,
             "layers": layer_names(actor),
-            "frames": int(ctx.payload.get("counters", {}).get("frames", -1)),
+            "frames": int(ctx.state.counters.frames),
         }
         writer = RolloutWriter(
             out_path,

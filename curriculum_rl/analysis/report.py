@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from curriculum_rl.analysis import pipeline
-from curriculum_rl.analysis.pipeline import DEFAULT_MAX_ROWS, AnalysisError, Section
+from curriculum_rl.analysis import report_sections
+from curriculum_rl.analysis.report_sections import DEFAULT_MAX_ROWS, AnalysisError, Section
 from curriculum_rl.analysis.results import write_json
 
 ANALYSES = ("synergies", "muscles", "tangling", "umap", "decoding", "direction", "csi")
@@ -209,24 +209,24 @@ def make_report(
         for line in recording.summary_lines():
             say(line)
         dataset = path
-    ds = pipeline.open_dataset(dataset)
+    ds = report_sections.open_dataset(dataset)
     if ds.attrs.get("task") not in (None, "", ctx.task):
         raise AnalysisError(
             f"dataset {dataset} is a recording of task {ds.attrs.get('task')!r}, "
             f"not of the checkpoint's task {ctx.task!r}"
         )
     runners: dict[str, Callable[[Path], Section]] = {
-        "synergies": lambda d: pipeline.run_synergies(ds, d, muscle_signal=muscle_signal),
-        "muscles": lambda d: pipeline.run_muscles(ds, d, field_name=muscle_signal),
-        "tangling": lambda d: pipeline.run_tangling(ds, d),
-        "umap": lambda d: pipeline.run_umap(ds, d, max_rows=umap_rows, seed=seed),
-        "decoding": lambda d: pipeline.run_decoding(
+        "synergies": lambda d: report_sections.run_synergies(ds, d, muscle_signal=muscle_signal),
+        "muscles": lambda d: report_sections.run_muscles(ds, d, field_name=muscle_signal),
+        "tangling": lambda d: report_sections.run_tangling(ds, d),
+        "umap": lambda d: report_sections.run_umap(ds, d, max_rows=umap_rows, seed=seed),
+        "decoding": lambda d: report_sections.run_decoding(
             ds, d, max_rows=max_rows, group_by_episode=group_by_episode
         ),
-        "direction": lambda d: pipeline.run_direction(ds, d),
+        "direction": lambda d: report_sections.run_direction(ds, d),
         "csi": lambda d: run_csi(
             ctx,
-            [pipeline.open_dataset(p) for p in csi_pcs] if csi_pcs else ds,
+            [report_sections.open_dataset(p) for p in csi_pcs] if csi_pcs else ds,
             d,
             on=csi_on,
             episodes=csi_episodes,

@@ -6,8 +6,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import h5py
 import numpy as np
+
+from curriculum_rl.analysis.extra import required_for
+
+with required_for("reading and writing rollout datasets (curriculum_rl.analysis.dataset)"):
+    import h5py
 
 FORMAT_NAME = "curriculum_rl.rollouts"
 FORMAT_VERSION = 1

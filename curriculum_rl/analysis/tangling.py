@@ -31,11 +31,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.spatial.distance import cdist
 
 from curriculum_rl.analysis.dataset import EpisodeSelection, RolloutDataset, write_csv, write_json
+from curriculum_rl.analysis.extra import required_for
 from curriculum_rl.analysis.signals import read_layer
 from curriculum_rl.analysis.synergies import PCAResult, fit_pca
+
+with required_for("tangling (curriculum_rl.analysis.tangling)"):
+    from scipy.spatial.distance import cdist
 
 EPS = 1e-10
 FREQUENCY = 40.0

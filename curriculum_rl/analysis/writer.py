@@ -9,9 +9,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import h5py
 import numpy as np
 
+from curriculum_rl.analysis.extra import required_for
 from curriculum_rl.analysis.results import jsonable
 from curriculum_rl.analysis.rollout_format import (
     CACHE_SLOTS,
@@ -26,6 +26,9 @@ from curriculum_rl.analysis.rollout_format import (
     spec_from,
     storage_dtype,
 )
+
+with required_for("reading and writing rollout datasets (curriculum_rl.analysis.dataset)"):
+    import h5py
 
 
 def _check_value(kind: str, name: str, arr: np.ndarray, shape: tuple, spec: FieldSpec) -> None:

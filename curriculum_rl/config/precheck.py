@@ -3,8 +3,8 @@
 Hydra reports a bad value or an unknown group choice as a multi-line dump of its config search
 path, after it has created the run's output directory. :func:`precheck` composes every job the
 command line asks for (each combination of a ``-m`` sweep) with Hydra's compose API, turns
-Hydra's and OmegaConf's errors into one :class:`~curriculum_rl.build.ConfigError` line, and runs
-:func:`~curriculum_rl.config.validate.validate_config` on each config.
+Hydra's and OmegaConf's errors into one :class:`~curriculum_rl.config.errors.ConfigError` line,
+and runs :func:`~curriculum_rl.config.validate.validate_config` on each config.
 
 Hydra has no public API for reading the overrides out of its command line or for splitting a
 sweep into its jobs; this module is the one place that uses its private ones (its argument
@@ -16,7 +16,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from curriculum_rl.build import ConfigError
+from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.config.validate import validate_config
 
 
@@ -33,7 +33,7 @@ def compose_run_config(overrides: list[str]) -> Any:
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
-    from curriculum_rl.cli import open_subtrees
+    from curriculum_rl.config.overrides import open_subtrees
     from curriculum_rl.config.schema import register_configs
 
     register_configs()
@@ -49,8 +49,8 @@ def compose_run_config(overrides: list[str]) -> Any:
 
 def _task_curriculum_hint(overrides: list[str]) -> str | None:
     """For ``curriculum=<unknown>``: the task's own curricula (Hydra lists every task's)."""
-    from curriculum_rl.build import curriculum_name
     from curriculum_rl.registry import load_task
+    from curriculum_rl.run_objects import curriculum_name
 
     given = dict(o.split("=", 1) for o in overrides if "=" in o)
     task, name = given.get("task"), given.get("curriculum")
@@ -98,8 +98,8 @@ def _check_task(cfg: Any) -> None:
     anything is created. A resumed run uses its saved config, which is checked on resume."""
     if cfg.get("resume") or cfg.get("mode") != "train":
         return
-    from curriculum_rl.build import build_curriculum, resolve_env_config
     from curriculum_rl.registry import load_task
+    from curriculum_rl.run_objects import build_curriculum, resolve_env_config
 
     try:
         plugin = load_task(cfg.task.name)

@@ -13,7 +13,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from curriculum_rl.build import ConfigError
+from curriculum_rl.config.errors import ConfigError
 
 # Groups whose choice selects the run's identity: resuming with another one is refused.
 _IDENTITY_GROUPS = {"task": "task.name", "curriculum": "curriculum.name"}

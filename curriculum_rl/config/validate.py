@@ -4,7 +4,7 @@ The schema types a value (Hydra rejects ``algo.epochs=ten``); this module checks
 cannot: the allowed choices of string fields (``mode``, ``logger.backend``, ...), the ranges of
 numbers (frame counts and sizes > 0, probabilities in [0, 1], ``gamma`` in (0, 1], ...), how
 values fit together (envs split evenly over workers) and the torch ``device``. Each failure is a
-:class:`~curriculum_rl.build.ConfigError` naming the key, the value and what is allowed.
+:class:`~curriculum_rl.config.errors.ConfigError` naming the key, the value and what is allowed.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from curriculum_rl.build import ConfigError
+from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.curriculum.transition import HANDOFFS
 
 CHOICES: dict[str, tuple[str, ...]] = {

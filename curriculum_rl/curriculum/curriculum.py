@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
+from enum import Enum
 from typing import Any, Literal
 
 from curriculum_rl.curriculum.criteria import Decision
@@ -44,20 +45,27 @@ class StageRecord:
     handoff_value: float | None = None
 
 
+class Outcome(Enum):
+    """What an evaluation meant for the curriculum."""
+
+    STAYED = "stayed"  # the stage goes on
+    PROMOTED = "promoted"  # the stage was mastered and the next one begins
+    MASTERED = "mastered"  # the last stage was mastered; training goes on ("continue")
+    FINISHED = "finished"  # the last stage was mastered and the run ends ("stop")
+
+
 @dataclass(frozen=True)
 class CurriculumDecision:
     """What :meth:`Curriculum.observe` decided.
 
     Attributes:
-        promoted: the stage was mastered and the cursor moved (``from_stage -> to_stage``).
-        finished: the last stage was mastered and ``after_last == "stop"``: end the run.
+        outcome: what it means for the run.
         from_stage: index before the decision.
         to_stage: index after the decision.
         decision: the criterion's decision.
     """
 
-    promoted: bool
-    finished: bool
+    outcome: Outcome
     from_stage: int
     to_stage: int
     decision: Decision
@@ -143,20 +151,21 @@ class Curriculum:
         """
         before = self.index
         if self.mastered_last:  # training on past mastery of the last stage ("continue")
-            return CurriculumDecision(False, False, before, before, Decision(False))
+            return CurriculumDecision(Outcome.STAYED, before, before, Decision(False))
         decision = self.stage.criterion.update(metrics, frames_in_stage)
         if not decision.promote:
-            return CurriculumDecision(False, False, before, before, decision)
+            return CurriculumDecision(Outcome.STAYED, before, before, decision)
         record = self.timeline[-1]
         record.end_frame, record.reason = global_frames, decision.reason
         record.metric, record.value = decision.metric, decision.value
         if self.is_last:
             self.mastered_last = True
-            return CurriculumDecision(False, self.after_last == "stop", before, before, decision)
+            outcome = Outcome.FINISHED if self.after_last == "stop" else Outcome.MASTERED
+            return CurriculumDecision(outcome, before, before, decision)
         self.index += 1
         self.stage.criterion.reset()
         self.timeline.append(StageRecord(self.index, self.stage.name, global_frames))
-        return CurriculumDecision(True, False, before, self.index, decision)
+        return CurriculumDecision(Outcome.PROMOTED, before, self.index, decision)
 
     def algo_settings(self, base: Mapping[str, Any]) -> dict[str, Any]:
         """The algorithm settings in effect now: ``base`` plus every override up to this stage."""

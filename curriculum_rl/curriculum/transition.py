@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any, Protocol
+from typing import Any
 
 from curriculum_rl.curriculum.curriculum import Curriculum
 
@@ -14,34 +14,40 @@ from curriculum_rl.curriculum.curriculum import Curriculum
 HANDOFFS = ("best", "current")
 
 
-class TransitionTarget(Protocol):
-    """The trainer side of a transition (a fake one is enough in tests)."""
+@dataclass(frozen=True)
+class TransitionPlan:
+    """What entering a stage takes, as data the training loop carries out, in this order: hand
+    the weights over (``handoff``), send ``params`` to every env (from each next episode start),
+    use ``algo`` from now on, reset the optimizer / normaliser if asked (after the hand-off, so
+    a reset applies to the weights handed over), log ``stage_start``, write a checkpoint.
 
-    def hand_off(self, mode: str) -> Mapping[str, Any]:
-        """Load the weights the new stage starts from (``mode`` is one of :data:`HANDOFFS`).
+    Attributes:
+        stage: the new stage's index (also the params' version the envs report back).
+        name: its name.
+        params: its env params.
+        algo: the algorithm settings in effect from now on (the run's base plus every
+            override up to this stage).
+        handoff: which weights the stage starts from (one of :data:`HANDOFFS`), or ``None`` at
+            a run's start or resume (nothing to hand over).
+        reset_optimizer: forget Adam's moment estimates.
+        reset_normalizer: forget observation/reward normalisation statistics.
+        checkpoint: write a (kept) checkpoint once the stage is set up.
+        event: the ``stage_start`` event's fields (the hand-off's are added when it is done).
+    """
 
-        Returns the fields that describe what was used: ``handoff`` (``best`` or ``current``),
-        ``handoff_frame``, ``handoff_value`` and, when ``best`` was asked for but no snapshot
-        exists, ``handoff_note``.
-        """
+    stage: int
+    name: str
+    params: Any
+    algo: dict[str, Any]
+    handoff: str | None
+    reset_optimizer: bool
+    reset_normalizer: bool
+    checkpoint: bool
+    event: dict[str, Any]
 
-    def set_env_params(self, params: Any, version: int) -> None:
-        """Send the new stage's params to every env (effective at each next episode start)."""
-
-    def apply_algo_settings(self, settings: Mapping[str, Any]) -> None:
-        """Use these algorithm settings from now on."""
-
-    def reset_optimizer(self) -> None:
-        """Forget the optimizer's state."""
-
-    def reset_normalizer(self) -> None:
-        """Forget observation and reward normalisation statistics."""
-
-    def log_event(self, kind: str, **fields: Any) -> None:
-        """Record an event in the run directory."""
-
-    def save_checkpoint(self, reason: str) -> None:
-        """Write a checkpoint (kept, for transitions)."""
+    @property
+    def checkpoint_reason(self) -> str:
+        return f"stage {self.stage} ({self.name}) start"
 
 
 @dataclass(frozen=True)
@@ -67,47 +73,39 @@ class StageTransition:
         if self.handoff not in HANDOFFS:
             raise ValueError(f"handoff={self.handoff!r}; choices: {', '.join(HANDOFFS)}")
 
-    def apply(
+    def plan(
         self,
         curriculum: Curriculum,
-        target: TransitionTarget,
         base_algo: Mapping[str, Any],
         global_frames: int,
         reason: str,
         boundary: bool = True,
-    ) -> dict[str, Any]:
-        """Bring ``target`` to the curriculum's current stage; returns the logged event fields.
+    ) -> TransitionPlan:
+        """What bringing the run to the curriculum's current stage takes.
 
-        Called after :meth:`Curriculum.observe` moved the cursor (``boundary``: hand the weights
-        over first), and once at the start of a run or on resume (``boundary=False``) to set the
-        first stage up.
+        Asked after :meth:`Curriculum.observe` moved the cursor (``boundary``: the weights are
+        handed over first), and once at the start of a run or on resume (``boundary=False``)
+        to set the first stage up. The stage's own ``transition`` dict overrides these options.
         """
         stage = curriculum.stage
         options = replace(self, **stage.transition)
-        handoff: dict[str, Any] = {}
-        if boundary:
-            handoff = dict(target.hand_off(options.handoff))
-            curriculum.record_handoff(
-                handoff["handoff"], handoff.get("handoff_frame"), handoff.get("handoff_value")
-            )
-        settings = curriculum.algo_settings(base_algo)
-        target.set_env_params(stage.params, curriculum.index)
-        target.apply_algo_settings(settings)
-        if options.reset_optimizer:
-            target.reset_optimizer()
-        if options.reset_normalizer:
-            target.reset_normalizer()
-        fields = {
-            "stage": curriculum.index,
-            "name": stage.name,
-            "frames": global_frames,
-            "reason": reason,
-            "algo": dict(stage.algo),
-            "reset_optimizer": options.reset_optimizer,
-            "reset_normalizer": options.reset_normalizer,
-            **handoff,
-        }
-        target.log_event("stage_start", **fields)
-        if options.checkpoint:
-            target.save_checkpoint(f"stage {curriculum.index} ({stage.name}) start")
-        return fields
+        return TransitionPlan(
+            stage=curriculum.index,
+            name=stage.name,
+            params=stage.params,
+            algo=curriculum.algo_settings(base_algo),
+            handoff=options.handoff if boundary else None,
+            # a run's start or resume has nothing new to forget, and has just been saved
+            reset_optimizer=options.reset_optimizer and boundary,
+            reset_normalizer=options.reset_normalizer and boundary,
+            checkpoint=options.checkpoint and boundary,
+            event={
+                "stage": curriculum.index,
+                "name": stage.name,
+                "frames": global_frames,
+                "reason": reason,
+                "algo": dict(stage.algo),
+                "reset_optimizer": options.reset_optimizer and boundary,
+                "reset_normalizer": options.reset_normalizer and boundary,
+            },
+        )

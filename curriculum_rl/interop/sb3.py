@@ -390,10 +390,12 @@ def import_sb3(
     """
     from omegaconf import OmegaConf
 
-    from curriculum_rl.build import build_curriculum, resolve_env_config
     from curriculum_rl.models.normalization import RewardScaler
+    from curriculum_rl.models.recurrent import build_networks
     from curriculum_rl.registry import load_task
+    from curriculum_rl.run_objects import build_curriculum, resolve_env_config
     from curriculum_rl.train.checkpoint import (
+        TrainingState,
         checkpoint_path,
         library_versions,
         list_checkpoints,
@@ -402,7 +404,6 @@ def import_sb3(
     )
     from curriculum_rl.train.ppo import PPO
     from curriculum_rl.train.run_dir import RunDir
-    from curriculum_rl.train.trainer import build_networks
 
     policy = read_policy(model)
     norm = read_vecnormalize(vecnormalize) if vecnormalize is not None else None
@@ -459,28 +460,21 @@ def import_sb3(
         "architecture": {**asdict(arch), "mlp_hidden": list(arch.mlp_hidden)},
         "hyperparameters": policy.hyperparameters,
     }
-    payload = {
-        "actor": actor.state_dict(),
-        "critic": critic.state_dict(),
-        "optimizer": ppo.state_dict(),
-        "reward_scaler": scaler.state_dict(),
-        "curriculum": cur.state_dict(),
-        "stage_best": None,
-        "counters": {
-            "frames": 0,
-            "frames_in_stage": 0,
-            "iterations": 0,
-            "last_eval_frame": 0,
-            "last_ckpt_frame": 0,
-            "wall_time_s": 0.0,
-        },
-        "rng": rng_state(),
-        "config": OmegaConf.to_container(cfg, resolve=True),
-        "task": {"name": plugin.name, "obs_dim": obs_dim},
-        "versions": library_versions(),
-        "origin": origin,
-    }
-    path = save_checkpoint(checkpoint_path(run.checkpoints, 0), payload)
+    state = TrainingState(
+        task=plugin.name,
+        obs_dim=obs_dim,
+        act_dim=act_dim,
+        config=OmegaConf.to_container(cfg, resolve=True),
+        actor=actor.state_dict(),
+        critic=critic.state_dict(),
+        optimizer=ppo.state_dict(),
+        reward_scaler=scaler.state_dict(),
+        curriculum=cur.state_dict(),
+        rng=rng_state(),
+        versions=library_versions(),
+        origin=origin,
+    )
+    path = save_checkpoint(checkpoint_path(run.checkpoints, 0), state)
     run.config.write_text(OmegaConf.to_yaml(cfg, resolve=True))
     run.write_timeline(cur.timeline)
     run.event("import", checkpoint=str(path), stage=index, **origin)
@@ -506,7 +500,7 @@ def _normalisation_overrides(norm: VecNormalizeStats | None) -> list[str]:
 def compose_config(overrides: list[str]) -> Any:
     """The run config the ``curriculum-rl`` command would build from these overrides (keys
     checked, values validated)."""
-    from curriculum_rl.cli import check_override_keys
+    from curriculum_rl.config.overrides import check_override_keys
     from curriculum_rl.config.precheck import precheck
 
     check_override_keys(overrides)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import torch
 from torch import nn
@@ -251,3 +252,28 @@ def gaussian_log_prob(action: torch.Tensor, loc: torch.Tensor, scale: torch.Tens
     return (-((action - loc).square()) / (2 * var) - log_scale - 0.5 * math.log(2 * math.pi)).sum(
         -1
     )
+
+
+def build_networks(cfg: Any, obs_dim: int, act_dim: int) -> tuple[RecurrentActor, RecurrentCritic]:
+    """Actor and critic of a run config (``cfg.algo``'s sizes), sharing one observation
+    normaliser (as VecNormalize in front of both)."""
+    a = cfg.algo
+    norm = RunningMeanStd(obs_dim, clip=float(a.obs_clip))
+    mlp_sizes = tuple(int(w) for w in a.mlp_hidden)
+    actor = RecurrentActor(
+        norm,
+        obs_dim,
+        act_dim,
+        int(a.lstm_hidden),
+        mlp_sizes,
+        float(a.log_std_init),
+        int(a.lstm_layers),
+    )
+    critic = RecurrentCritic(norm, obs_dim, int(a.lstm_hidden), mlp_sizes, int(a.lstm_layers))
+    return actor, critic
+
+
+def recurrent_state_spec(actor: RecurrentActor, critic: RecurrentCritic) -> dict[str, tuple]:
+    """The recurrent-state entries the envs must zero at episode starts."""
+    a, c = actor.trunk.state_shape, critic.trunk.state_shape
+    return {"actor_h": a, "actor_c": a, "critic_h": c, "critic_c": c}

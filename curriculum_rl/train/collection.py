@@ -20,7 +20,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector, MultiSyncCollector
 
-from curriculum_rl.envs.batched import BatchedEnv
+from curriculum_rl.envs.batched import CONDITION, UNSTABLE, BatchedEnv
 from curriculum_rl.envs.torchrl_env import TorchRLBatchedEnv
 
 
@@ -177,3 +177,22 @@ class ExperienceCollector:
             self._collector.shutdown()
         except Exception:  # pragma: no cover - best effort at teardown
             pass
+
+
+def episode_statistics(batch: TensorDictBase, version: int) -> dict[str, float]:
+    """``train/*``: the means of every statistic the env reports over the batch's episodes run
+    under the params of ``version`` (only those count for the current stage), their count,
+    and the number of unstable episodes of any version."""
+    done = batch.get(("next", "done")).squeeze(-1)
+    sel = done & (batch.get(("next", "params_version")) == version)
+    episode = batch.get(("next", "episode"))
+    out = {
+        "train/episodes": float(sel.sum()),
+        "train/unstable_episodes": float(episode.get(UNSTABLE)[done].sum()),
+    }
+    if sel.any():
+        # Every statistic the env reports (a gymnasium task's metrics come from its config).
+        for key in episode.keys():
+            if key not in (UNSTABLE, CONDITION):
+                out[f"train/{key}"] = float(episode.get(key)[sel].mean())
+    return out

@@ -208,3 +208,44 @@ def evaluate(
     finally:
         if own:
             env.close()
+
+
+class StageEvaluator:
+    """The training loop's evaluations: ``eval/*`` on the current stage and, with
+    ``eval.final_task``, ``eval/final/*`` on the curriculum's last stage, in one env kept for
+    the run (``eval_cfg``: the run's ``eval`` config)."""
+
+    def __init__(self, plugin: Any, env_config: Any, eval_cfg: Any) -> None:
+        self.plugin, self.env_config, self.cfg = plugin, env_config, eval_cfg
+        self._env: BatchedEnv | None = None
+
+    def evaluate(self, actor: RecurrentActor, curriculum: Any) -> dict[str, float]:
+        cfg = self.cfg
+        params = [curriculum.stage.params]
+        with_final = bool(cfg.final_task) and not curriculum.is_last
+        if with_final:
+            params.append(curriculum.stages[-1].params)
+        if self._env is None:
+            self._env = self.plugin.make_env(
+                int(cfg.num_envs), params[0], self.env_config, int(cfg.seed)
+            )
+        results = evaluate(
+            None,
+            actor,
+            params,
+            int(cfg.episodes),
+            int(cfg.num_envs),
+            int(cfg.seed),
+            self.plugin.condition_names,
+            env=self._env,
+        )
+        out = results[0].summary("eval/")
+        if with_final:
+            out.update(results[1].summary("eval/final/"))
+        elif cfg.final_task:  # on the last stage the current stage is the final task
+            out.update(results[0].summary("eval/final/"))
+        return out
+
+    def close(self) -> None:
+        if self._env is not None:
+            self._env.close()

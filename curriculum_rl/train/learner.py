@@ -11,19 +11,30 @@
 from __future__ import annotations
 
 import copy
+import logging
 import math
 from collections.abc import Collection, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import torch
 
-from curriculum_rl.build import ConfigError, to_container
+from curriculum_rl.config.errors import ConfigError
+from curriculum_rl.curriculum.curriculum import Curriculum
 from curriculum_rl.models.normalization import RewardScaler
 from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic
-from curriculum_rl.train.checkpoint import CheckpointError, list_checkpoints, load_checkpoint
+from curriculum_rl.run_objects import to_container
+from curriculum_rl.train.checkpoint import (
+    CheckpointError,
+    TrainingState,
+    list_checkpoints,
+    load_checkpoint,
+    load_newest_readable,
+)
 from curriculum_rl.train.ppo import PPO
+
+log = logging.getLogger(__name__)
 
 # Network sizes a checkpoint's weights fix: init_from takes them from the checkpoint's config.
 ARCHITECTURE_KEYS = ("lstm_hidden", "lstm_layers", "mlp_hidden", "log_std_init")
@@ -62,32 +73,31 @@ class Learner:
         own = self.reward_scaler.state_dict()
         self.reward_scaler.load_state_dict({**state, "returns": own["returns"]})
 
-    def take_from(self, path: Path, payload: Mapping[str, Any]) -> dict[str, Any]:
+    def take_from(self, path: Path, state: TrainingState) -> dict[str, Any]:
         """Take a checkpoint's learner state into a new run (``init_from``): networks and
         normaliser, reward statistics, and the optimizer where its shapes fit. Returns what was
         taken, for the ``init_from`` event."""
         obs_dim, act_dim = self.actor.trunk.lstm.input_size, self.actor.head.mean.out_features
-        theirs = (int(payload["task"]["obs_dim"]), int(payload["actor"]["head.mean.bias"].shape[0]))
+        theirs = (state.obs_dim, state.act_dim)
         if theirs != (obs_dim, act_dim):
             raise ConfigError(
                 f"init_from={path} has observation/action sizes {theirs}, this task's env "
                 f"{(obs_dim, act_dim)} (check task.env, e.g. task.env.observation)"
             )
-        self.actor.load_state_dict(payload["actor"])
-        self.critic.load_state_dict(payload["critic"])
+        self.actor.load_state_dict(state.actor)
+        self.critic.load_state_dict(state.critic)
         taken = ["actor", "critic", "observation normaliser"]
-        if payload.get("reward_scaler") is not None:
-            self.load_reward_statistics(payload["reward_scaler"])
+        if state.reward_scaler is not None:
+            self.load_reward_statistics(state.reward_scaler)
             taken.append("reward-scaler statistics")
-        misfit = optimizer_misfit(payload["optimizer"], self.ppo.parameters)
+        misfit = optimizer_misfit(state.optimizer, self.ppo.parameters)
         if misfit is None:
-            self.ppo.load_state_dict(payload["optimizer"])
+            self.ppo.load_state_dict(state.optimizer)
             taken.append("optimizer")
-        source = payload["curriculum"]
         return {
             "path": str(path),
-            "source_frames": int(payload["counters"]["frames"]),
-            "source_stage": source["stage_names"][int(source["index"])],
+            "source_frames": int(state.counters.frames),
+            "source_stage": state.stage_name,
             "taken": taken,
             "optimizer": "loaded" if misfit is None else f"not loaded: {misfit}",
         }
@@ -124,6 +134,34 @@ class StageBest:
         best, self.state = self.state, None
         return best if best is not None and best["stage"] == stage else None
 
+    def hand_off(
+        self, mode: str, learner: Learner, previous: int, frame: int, value: float | None
+    ) -> dict[str, Any]:
+        """Load the weights the stage after ``previous`` starts from into ``learner``: with
+        ``mode="best"`` its best snapshot, if there is one, else the current weights (at
+        ``frame``, with the last evaluation's ``value``). Returns the fields that say which:
+        ``handoff``, ``handoff_frame``, ``handoff_value`` and why ``best`` was not used."""
+        best = self.take(previous)
+        if mode == "best" and best is not None:
+            learner.load(best)
+            return {
+                "handoff": "best",
+                "handoff_frame": best["frame"],
+                "handoff_value": best["value"],
+            }
+        value = float(value) if value is not None and math.isfinite(value) else None
+        fields: dict[str, Any] = {
+            "handoff": "current",
+            "handoff_frame": frame,
+            "handoff_value": value,
+        }
+        if mode == "best":
+            fields["handoff_note"] = (
+                f"no best-evaluation snapshot of stage {previous} (none evaluated, or resumed "
+                "from a checkpoint without one): continued from the current weights"
+            )
+        return fields
+
 
 def resolve_resume(cfg: Any, run_dir: str | Path) -> str | None:
     """What a run resumes from: ``cfg.resume``; ``auto`` = ``run_dir`` if it holds a checkpoint."""
@@ -134,15 +172,87 @@ def resolve_resume(cfg: Any, run_dir: str | Path) -> str | None:
     return str(resume) if resume else None
 
 
-def check_resume_source(cfg: Any, resumed: Mapping[str, Any]) -> None:
+@dataclass
+class StartingPoint:
+    """Where a run starts.
+
+    Attributes:
+        cfg: the run config, with the network sizes a checkpoint it starts from fixes.
+        resumed: the checkpoint a resumed run continues (``None`` for a new run).
+        resume_path: its file.
+        skipped: why newer checkpoints were not used (``resume=auto`` after a crash).
+        init_source: ``(path, state)`` of ``init_from`` for a new run from other weights.
+    """
+
+    cfg: Any
+    resumed: TrainingState | None = None
+    resume_path: Path | None = None
+    skipped: list[str] = field(default_factory=list)
+    init_source: tuple[Path, TrainingState] | None = None
+
+
+def find_starting_point(cfg: Any, run_dir: Path, curriculum: Curriculum) -> StartingPoint:
+    """A checkpoint to resume (``resume``; ``auto`` takes the newest readable one, as a
+    requeued job must), or a new run with ``curriculum`` put on ``curriculum.start_stage``,
+    from ``init_from``'s checkpoint if given."""
+    resume = resolve_resume(cfg, run_dir)
+    if not resume:
+        start_at(curriculum, cfg.curriculum.get("start_stage"))
+        if not cfg.get("init_from"):
+            return StartingPoint(cfg)
+        source = load_checkpoint(cfg.init_from)
+        return StartingPoint(adopt_architecture(cfg, *source), init_source=source)
+    skipped: list[str] = []
+    if cfg.get("resume") == "auto":
+        path, state, skipped = load_newest_readable(Path(run_dir) / "checkpoints")
+        if skipped:
+            log.warning(
+                "resume=auto: continuing from %s, the newest readable checkpoint; skipped: %s",
+                path,
+                "; ".join(skipped),
+            )
+    else:
+        path, state = load_checkpoint(resume)
+    check_resume_source(cfg, state)
+    if state.config.get("init_from"):
+        # a run started from another run's weights keeps that checkpoint's sizes
+        cfg = adopt_architecture(cfg, path, state)
+    _check_resume_compatible(cfg, path, state)
+    return StartingPoint(cfg, state, path, skipped)
+
+
+def start_at(curriculum: Curriculum, ref: str | int | None) -> None:
+    """Put a new run's curriculum on ``curriculum.start_stage`` (name or index)."""
+    if ref is None:
+        return
+    try:
+        curriculum.start_at(curriculum.stage_index(ref))
+    except ValueError as exc:
+        raise ConfigError(f"curriculum.start_stage={ref!r}: {exc}") from exc
+
+
+def _check_resume_compatible(cfg: Any, path: Path, state: TrainingState) -> None:
+    if state.task != cfg.task.name:
+        raise CheckpointError(
+            f"checkpoint {path} is for task {state.task!r}, not {cfg.task.name!r}"
+        )
+    for key in ("lstm_hidden", "lstm_layers", "mlp_hidden"):
+        if state.config["algo"][key] != to_container(cfg.algo[key]):
+            raise CheckpointError(
+                f"checkpoint {path} has algo.{key}={state.config['algo'][key]}, "
+                f"the config says {cfg.algo[key]}"
+            )
+
+
+def check_resume_source(cfg: Any, resumed: TrainingState) -> None:
     """Refuse ``init_from`` with ``resume`` of a run it did not start (``resumed``: that
-    checkpoint's payload).
+    checkpoint's state).
 
     A run started with ``init_from`` keeps it in its saved config, so resuming it (or a requeue
     with ``resume=auto`` and the same command line) names the same source: that is no conflict.
     """
     init_from = cfg.get("init_from")
-    if init_from and resumed["config"].get("init_from") != init_from:
+    if init_from and resumed.config.get("init_from") != init_from:
         raise ConfigError(
             f"init_from={init_from} starts a new run and resume={cfg.resume} continues one: "
             "give one of them"
@@ -171,10 +281,10 @@ def architecture_changes(
     return changes
 
 
-def adopt_architecture(cfg: Any, path: Path, payload: Mapping[str, Any]) -> Any:
+def adopt_architecture(cfg: Any, path: Path, state: TrainingState) -> Any:
     """``cfg`` with the network sizes of the checkpoint's config (a copy if changed): those of
     ``init_from``, or of a resumed run that was started from one."""
-    saved = payload["config"]
+    saved = state.config
     if saved["task"]["name"] != cfg.task.name:
         raise CheckpointError(
             f"checkpoint {path} is for task {saved['task']['name']!r}, not {cfg.task.name!r}"
@@ -191,8 +301,8 @@ def check_init_from(cfg: Any, run_dir: str | Path, explicit: Collection[str]) ->
     """Fail before any work if the command line sets network sizes ``init_from`` conflicts with
     (the trainer itself takes the checkpoint's sizes; only the command line knows what was set)."""
     if cfg.get("init_from") and not resolve_resume(cfg, run_dir):
-        path, payload = load_checkpoint(cfg.init_from)
-        architecture_changes(cfg, payload["config"], path, explicit)
+        path, state = load_checkpoint(cfg.init_from)
+        architecture_changes(cfg, state.config, path, explicit)
 
 
 def optimizer_misfit(state: Mapping[str, Any], params: Sequence[torch.Tensor]) -> str | None:

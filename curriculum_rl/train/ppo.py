@@ -17,6 +17,7 @@ from tensordict import TensorDictBase
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
+from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.models.policy import LOG_PROB_KEY, SequenceCritic, loss_actor
 from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic
 
@@ -56,6 +57,31 @@ def _adam(params: list[torch.nn.Parameter], lr: float, eps: float) -> torch.opti
         return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
     except (RuntimeError, TypeError, ValueError):
         return torch.optim.Adam(params, lr=lr, eps=eps)
+
+
+def check_batch_shapes(
+    settings: Mapping[str, Any], num_envs: int, rollout_length: int | None = None
+) -> None:
+    """Refuse batch shapes the update cannot split: ``steps_per_env`` a multiple of the
+    collector's ``rollout_length`` (if given), ``sequence_length`` dividing it and the
+    ``minibatch_size``, a minibatch no larger than the batch."""
+    steps = int(settings["steps_per_env"])
+    if rollout_length is not None and steps % rollout_length:
+        raise ConfigError(
+            f"algo.steps_per_env={steps} must be a multiple of "
+            f"collector.rollout_length={rollout_length}"
+        )
+    seq, mb = int(settings["sequence_length"]), int(settings["minibatch_size"])
+    if steps % seq or mb % seq:
+        raise ConfigError(
+            f"algo.sequence_length={seq} must divide algo.steps_per_env={steps} and "
+            f"algo.minibatch_size={mb}"
+        )
+    if mb > steps * num_envs:
+        raise ConfigError(
+            f"algo.minibatch_size={mb} exceeds a batch of {steps} x {num_envs} = "
+            f"{steps * num_envs} frames"
+        )
 
 
 def explained_variance(predicted: torch.Tensor, target: torch.Tensor) -> float:
@@ -141,18 +167,10 @@ class PPO:
         s = self.settings
         seq_len, mb_frames = int(s["sequence_length"]), int(s["minibatch_size"])
         n_env, n_steps = batch.shape
-        if n_steps % seq_len or mb_frames % seq_len:
-            raise ValueError(
-                f"algo.sequence_length={seq_len} must divide algo.steps_per_env={n_steps} and "
-                f"algo.minibatch_size={mb_frames}"
-            )
+        check_batch_shapes({**s, "steps_per_env": n_steps}, n_env)
         chunks = batch.select(*_LOSS_KEYS).reshape(n_env, n_steps // seq_len, seq_len)
         chunks = chunks.reshape(-1, seq_len)
         per_mb = mb_frames // seq_len
-        if per_mb > chunks.shape[0]:
-            raise ValueError(
-                f"algo.minibatch_size={mb_frames} exceeds the batch of {n_env * n_steps} frames"
-            )
         totals = dict.fromkeys((*_LOGGED, "grad_norm"), 0.0)
         count = 0
         for _ in range(int(s["epochs"])):

@@ -220,3 +220,28 @@ def _finish(tracker: Any) -> None:
         mlflow = sys.modules.get("mlflow")
         if mlflow is not None:
             mlflow.end_run()
+
+
+def discard_metrics_after(path: Path, frames: int) -> None:
+    """On resume, move metric rows past the checkpoint to ``metrics.discarded.csv``.
+
+    Those frames are collected again; keeping both would double-count them in plots.
+    """
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    if not lines:
+        return
+    header, keep, drop = lines[0], [lines[0]], []
+    for line in lines[1:]:
+        (keep if int(line.split(",", 1)[0]) <= frames else drop).append(line)
+    if drop:
+        discarded = path.with_name("metrics.discarded.csv")
+        new = not discarded.exists()
+        with open(discarded, "a") as f:
+            if new:
+                f.write(header)
+            f.writelines(drop)
+        tmp = path.with_suffix(".csv.tmp")
+        tmp.write_text("".join(keep))
+        tmp.replace(path)

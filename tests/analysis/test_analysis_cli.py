@@ -12,7 +12,7 @@ import pytest
 
 from curriculum_rl.analysis.cli import main, parse_k
 from curriculum_rl.analysis.dataset import RolloutDataset, RolloutWriter
-from curriculum_rl.analysis.pipeline import AnalysisError, run_synergies
+from curriculum_rl.analysis.report_sections import AnalysisError, run_synergies
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

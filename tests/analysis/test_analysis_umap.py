@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from curriculum_rl.analysis.embedding import choose_episodes, phase_of
-from curriculum_rl.analysis.pipeline import AnalysisError, run_umap
+from curriculum_rl.analysis.report_sections import AnalysisError, run_umap
 
 
 def two_condition_dataset(write_dataset, n_episodes: int = 8, t: int = 40):

@@ -12,7 +12,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 BENCH = REPO / "bench" / "baoding_vs_reference.py"
-LOGS = REPO / "tasks" / "baoding" / "docs" / "logs" / "stage01_scratch"
+LOGS = REPO / "curriculum_rl_tasks" / "baoding" / "docs" / "logs" / "stage01_scratch"
 
 
 def _load_bench():

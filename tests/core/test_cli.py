@@ -115,10 +115,10 @@ def test_a_run_killed_after_a_checkpoint_resumes_to_the_same_stage_and_frames(tm
     assert [(r["name"], r["start_frame"]) for r in a] == [(r["name"], r["start_frame"]) for r in b]
     from curriculum_rl.train.checkpoint import load_checkpoint
 
-    counters_a = load_checkpoint(straight)[1]["counters"]
-    counters_b = load_checkpoint(killed)[1]["counters"]
+    counters_a = load_checkpoint(straight)[1].counters
+    counters_b = load_checkpoint(killed)[1].counters
     for key in ("frames", "frames_in_stage"):
-        assert counters_a[key] == counters_b[key], key
+        assert getattr(counters_a, key) == getattr(counters_b, key), key
 
 
 def test_the_console_script_works_after_a_non_editable_install_from_any_directory(tmp_path):

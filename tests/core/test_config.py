@@ -5,9 +5,10 @@ from __future__ import annotations
 import pytest
 
 from curriculum_rl import list_tasks, load_task
-from curriculum_rl.build import ConfigError, build_curriculum, required_params, resolve_env_config
-from curriculum_rl.cli import check_override_keys
-from curriculum_rl.commands import show
+from curriculum_rl.cli import show
+from curriculum_rl.config.errors import ConfigError
+from curriculum_rl.config.overrides import check_override_keys
+from curriculum_rl.run_objects import build_curriculum, required_params, resolve_env_config
 from tests.helpers import compose, require_pointmass
 
 

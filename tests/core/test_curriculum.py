@@ -10,6 +10,7 @@ from curriculum_rl import (
     Curriculum,
     FrameBudget,
     MetricThreshold,
+    Outcome,
     PromotionDefaults,
     Stage,
     StageRecord,
@@ -42,9 +43,13 @@ def three_stages() -> list[Stage]:
 
 def test_observe_promotes_records_the_timeline_and_resets_the_next_criterion():
     cur = Curriculum(three_stages())
-    assert not cur.observe({M: 0.9}, 100, 100).promoted  # window of 2 not full
+    assert cur.observe({M: 0.9}, 100, 100).outcome is Outcome.STAYED  # window of 2 not full
     d = cur.observe({M: 0.9}, 200, 200)
-    assert d.promoted and (d.from_stage, d.to_stage) == (0, 1) and cur.stage.name == "b"
+    assert (
+        d.outcome is Outcome.PROMOTED
+        and (d.from_stage, d.to_stage) == (0, 1)
+        and cur.stage.name == "b"
+    )
     first = cur.timeline[0]
     assert (first.start_frame, first.end_frame, first.metric) == (0, 200, M)
     assert first.value == pytest.approx(0.9)
@@ -52,11 +57,13 @@ def test_observe_promotes_records_the_timeline_and_resets_the_next_criterion():
 
 
 def test_after_last_stop_finishes_and_continue_keeps_training():
-    for after_last, finished in (("stop", True), ("continue", False)):
+    for after_last, outcome in (("stop", Outcome.FINISHED), ("continue", Outcome.MASTERED)):
         cur = Curriculum(three_stages()[2:], after_last=after_last)
         d = cur.observe({M: 0.8}, 10, 10)
-        assert d.finished is finished and not d.promoted and cur.mastered_last
-        assert not cur.observe({M: 0.8}, 20, 20).finished  # later evaluations change nothing
+        assert d.outcome is outcome and cur.mastered_last
+        assert (d.from_stage, d.to_stage) == (0, 0)
+        # later evaluations change nothing
+        assert cur.observe({M: 0.8}, 20, 20).outcome is Outcome.STAYED
 
 
 def test_algo_overrides_accumulate_over_stages():
@@ -114,85 +121,70 @@ def test_stage_index_by_name_or_index_and_starting_mid_curriculum():
     base = {"lr": 3e-5, "clip_epsilon": 0.3}
     assert cur.algo_settings(base) == {"lr": 1e-4, "clip_epsilon": 0.3}  # earlier overrides count
     d = cur.observe({M: 0.9}, 10, 10)
-    assert d.promoted and cur.timeline[0].end_frame == 10 and cur.timeline[1].index == 2
+    assert (
+        d.outcome is Outcome.PROMOTED
+        and cur.timeline[0].end_frame == 10
+        and cur.timeline[1].index == 2
+    )
 
 
-class FakeTarget:
-    def __init__(self, best=None):
-        self.calls = []
-        self.best = best  # (frame, value) of the fake stage-best snapshot
-
-    def hand_off(self, mode):
-        self.calls.append(("handoff", mode))
-        if mode == "best" and self.best:
-            return {"handoff": "best", "handoff_frame": self.best[0], "handoff_value": self.best[1]}
-        return {"handoff": "current", "handoff_frame": 1000, "handoff_value": 0.5}
-
-    def set_env_params(self, params, version):
-        self.calls.append(("params", params, version))
-
-    def apply_algo_settings(self, settings):
-        self.calls.append(("algo", dict(settings)))
-
-    def reset_optimizer(self):
-        self.calls.append(("reset_optimizer",))
-
-    def reset_normalizer(self):
-        self.calls.append(("reset_normalizer",))
-
-    def log_event(self, kind, **fields):
-        self.calls.append(("event", kind, fields))
-
-    def save_checkpoint(self, reason):
-        self.calls.append(("checkpoint", reason))
-
-
-def test_transition_sends_params_applies_overrides_and_checkpoints():
+def test_transition_plan_sends_params_applies_overrides_and_checkpoints():
     stages = three_stages()
     stages[2].transition = {"reset_optimizer": True}
     cur = Curriculum(stages)
-    target = FakeTarget()
     transition = StageTransition(reset_normalizer=False)
+    base = {"lr": 3e-5, "clip_epsilon": 0.3}
     cur.index = 1
-    transition.apply(cur, target, {"lr": 3e-5, "clip_epsilon": 0.3}, 1000, "promoted")
-    kinds = [c[0] for c in target.calls]
-    assert kinds == ["handoff", "params", "algo", "event", "checkpoint"]
-    assert target.calls[0] == ("handoff", "best")  # the default, before anything else
-    assert target.calls[1][1:] == (Params(0.5), 1)
-    assert target.calls[2][1] == {"lr": 1e-4, "clip_epsilon": 0.3}
-    target.calls.clear()
+    plan = transition.plan(cur, base, 1000, "promoted")
+    assert plan.handoff == "best"  # the default
+    assert (plan.stage, plan.name, plan.params) == (1, "b", Params(0.5))  # version = stage
+    assert plan.algo == {"lr": 1e-4, "clip_epsilon": 0.3}
+    assert plan.reset_optimizer is False and plan.reset_normalizer is False
+    assert plan.checkpoint is True and plan.checkpoint_reason == "stage 1 (b) start"
+    assert plan.event == {
+        "stage": 1,
+        "name": "b",
+        "frames": 1000,
+        "reason": "promoted",
+        "algo": {"lr": 1e-4},
+        "reset_optimizer": False,
+        "reset_normalizer": False,
+    }
+    assert base == {"lr": 3e-5, "clip_epsilon": 0.3}  # the base is not modified
     cur.index = 2
-    transition.apply(cur, target, {"lr": 3e-5, "clip_epsilon": 0.3}, 2000, "promoted")
-    assert ("reset_optimizer",) in target.calls and ("reset_normalizer",) not in target.calls
-    event = next(c for c in target.calls if c[0] == "event")
-    assert event[2]["stage"] == 2 and event[2]["reset_optimizer"] is True
-    # the hand-off comes before the reset, so the reset applies to the weights handed over
-    kinds = [c[0] for c in target.calls]
-    assert kinds.index("handoff") < kinds.index("reset_optimizer")
+    plan = transition.plan(cur, base, 2000, "promoted")
+    # the stage's transition dict overrides the run's options for that stage
+    assert plan.reset_optimizer is True and plan.reset_normalizer is False
+    assert plan.algo == {"lr": 1e-4, "clip_epsilon": 0.2}
+    assert plan.event["stage"] == 2 and plan.event["reset_optimizer"] is True
+    assert plan.event["reset_normalizer"] is False and plan.event["algo"] == {"clip_epsilon": 0.2}
+    assert plan.checkpoint is True
 
 
-def test_transition_records_the_handoff_in_the_event_and_the_timeline():
+def test_transition_plan_names_the_handoff_only_at_a_boundary():
     cur = Curriculum(three_stages())
     cur.observe({M: 0.9}, 1, 1)
     cur.observe({M: 0.9}, 2000, 2000)
-    target = FakeTarget(best=(1200, 0.93))
-    fields = StageTransition().apply(cur, target, {"lr": 3e-5, "clip_epsilon": 0.3}, 2000, "p")
-    assert (fields["handoff"], fields["handoff_frame"], fields["handoff_value"]) == (
-        "best",
-        1200,
-        0.93,
-    )
-    record = cur.timeline[1]
-    assert (record.handoff, record.handoff_frame, record.handoff_value) == ("best", 1200, 0.93)
-    target = FakeTarget(best=(1200, 0.93))
-    StageTransition(handoff="current").apply(cur, target, {"lr": 1, "clip_epsilon": 1}, 2000, "p")
-    assert target.calls[0] == ("handoff", "current") and cur.timeline[1].handoff == "current"
+    base = {"lr": 3e-5, "clip_epsilon": 0.3}
+    assert StageTransition().plan(cur, base, 2000, "p").handoff == "best"
+    assert StageTransition(handoff="current").plan(cur, base, 2000, "p").handoff == "current"
+    # planning does not record the hand-off: the trainer does once it is done
+    assert cur.timeline[1].handoff is None
     # a run's start or resume sets the stage up without handing anything over
-    target = FakeTarget()
-    fields = StageTransition().apply(
-        cur, target, {"lr": 1, "clip_epsilon": 1}, 0, "run start", False
-    )
-    assert "handoff" not in [c[0] for c in target.calls] and "handoff" not in fields
+    for options in (
+        StageTransition(reset_optimizer=True, reset_normalizer=True),
+        StageTransition(),
+    ):
+        plan = options.plan(cur, base, 0, "run start", False)
+        assert plan.handoff is None and "handoff" not in plan.event
+        assert (plan.reset_optimizer, plan.reset_normalizer, plan.checkpoint) == (False,) * 3
+        assert plan.event["reset_optimizer"] is False and plan.event["reset_normalizer"] is False
+        assert (plan.stage, plan.params, plan.algo) == (
+            1,
+            Params(0.5),
+            {"lr": 1e-4, "clip_epsilon": 0.3},
+        )
+        assert plan.event["reason"] == "run start" and plan.event["frames"] == 0
     with pytest.raises(ValueError, match="handoff='last'; choices: best, current"):
         StageTransition(handoff="last")
 

@@ -42,8 +42,8 @@ def test_non_finite_values_stop_the_run_and_keep_the_last_good_checkpoint(tmp_pa
         train(cfg("total_frames=8000", f"curriculum.params.{fault}"), run)
     kept = list_checkpoints(run / "checkpoints")
     assert kept and int(kept[-1].stem.split("_")[1]) <= 2000
-    _, payload = load_checkpoint(kept[-1])  # intact and loadable
-    assert payload["counters"]["frames"] <= 2000
+    _, state = load_checkpoint(kept[-1])  # intact and loadable
+    assert state.counters.frames <= 2000
     fault_events = [e for e in load_events(run / "events.jsonl") if e["event"] == "fault"]
     assert len(fault_events) == 1 and message in fault_events[0]["message"]
 

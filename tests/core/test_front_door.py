@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from curriculum_rl.build import ConfigError
 from curriculum_rl.cli import main
+from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.config.validate import Range, check_device
 from tests.core.test_cli import run_cli
 from tests.helpers import TINY, require_pointmass
@@ -114,7 +114,7 @@ def test_no_folder_is_created_but_the_runs_own(tmp_path):
 @pytest.mark.parametrize(("task", "fps"), [("baoding", 40), ("pen", 100)])
 def test_videos_play_at_the_envs_control_rate(task, fps):
     from curriculum_rl import load_task
-    from curriculum_rl.build import resolve_env_config
+    from curriculum_rl.run_objects import resolve_env_config
     from curriculum_rl.video import video_fps
 
     plugin = load_task(task)

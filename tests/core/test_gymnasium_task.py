@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from curriculum_rl import load_task
-from curriculum_rl.build import ConfigError, build_curriculum, resolve_env_config
+from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.gymnasium_task.env import GymBatchedEnv
+from curriculum_rl.run_objects import build_curriculum, resolve_env_config
 
 KNOBS = {
     "scale": {"via": "kwarg", "default": 1.0},

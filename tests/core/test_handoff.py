@@ -8,8 +8,8 @@ import copy
 import pytest
 import torch
 
-from curriculum_rl.build import ConfigError
-from curriculum_rl.train import trainer as trainer_module
+from curriculum_rl.config.errors import ConfigError
+from curriculum_rl.train import evaluation as evaluation_module
 from curriculum_rl.train.checkpoint import checkpoint_path, load_checkpoint
 from curriculum_rl.train.collection import ExperienceCollector
 from curriculum_rl.train.run_dir import load_events, read_timeline
@@ -67,7 +67,7 @@ def cfg_of(*extra):
 
 def scripted_trainer(monkeypatch, cfg, run, values):
     script = ScriptedEval(values)
-    monkeypatch.setattr(trainer_module, "evaluate", script)
+    monkeypatch.setattr(evaluation_module, "evaluate", script)
     trainer = Trainer(cfg, run)
     script.trainer = trainer
     return trainer, script
@@ -112,17 +112,24 @@ def test_next_stage_starts_from_the_best_evaluation_not_the_last(faulty, monkeyp
     assert differs(best["actor"], last["actor"])  # training moved the weights after the best
     # The checkpoint written right after the transition holds the new stage's starting state.
     _, start = load_checkpoint(checkpoint_path(run / "checkpoints", 2400))
-    assert start["curriculum"]["index"] == 1
-    assert_same(start["actor"], best["actor"])
-    assert "trunk.obs_norm.mean" in start["actor"]  # the normaliser came with the weights
-    assert_same(optimizer_moments(start["optimizer"]), optimizer_moments(best["optimizer"]))
-    assert_same(reward_stats(start["reward_scaler"]), reward_stats(best["reward_scaler"]))
-    assert start["stage_best"] is None  # the new stage has no evaluation yet
+    assert start.curriculum["index"] == 1
+    assert_same(start.actor, best["actor"])
+    assert "trunk.obs_norm.mean" in start.actor  # the normaliser came with the weights
+    assert_same(optimizer_moments(start.optimizer), optimizer_moments(best["optimizer"]))
+    assert_same(reward_stats(start.reward_scaler), reward_stats(best["reward_scaler"]))
+    assert start.stage_best is None  # the new stage has no evaluation yet
     event = stage_start(run, 1)
     assert (event["handoff"], event["handoff_frame"], event["handoff_value"]) == ("best", 1600, 0.9)
     row = read_timeline(run / "timeline.csv")[1]
     assert (row["handoff"], row["handoff_frame"], row["handoff_value"]) == ("best", "1600", "0.9")
     assert read_timeline(run / "timeline.csv")[0]["handoff"] == ""  # the run's first stage
+    # the hand-off is in the timeline before the stage's checkpoint is written
+    record = start.curriculum["timeline"][1]
+    assert (record["handoff"], record["handoff_frame"], record["handoff_value"]) == (
+        "best",
+        1600,
+        0.9,
+    )
 
 
 def test_handoff_current_keeps_the_weights_at_promotion(faulty, monkeypatch, tmp_path):
@@ -132,7 +139,7 @@ def test_handoff_current_keeps_the_weights_at_promotion(faulty, monkeypatch, tmp
     trainer.run_training()
     last = next(s for s in script.seen if s["frames"] == 2400)
     _, start = load_checkpoint(checkpoint_path(run / "checkpoints", 2400))
-    assert_same(start["actor"], last["actor"])
+    assert_same(start.actor, last["actor"])
     event = stage_start(run, 1)
     assert (event["handoff"], event["handoff_frame"], event["handoff_value"]) == (
         "current",
@@ -140,6 +147,35 @@ def test_handoff_current_keeps_the_weights_at_promotion(faulty, monkeypatch, tmp
         0.1,
     )
     assert "handoff_note" not in event
+    row = read_timeline(run / "timeline.csv")[1]
+    assert (row["handoff"], row["handoff_frame"], row["handoff_value"]) == (
+        "current",
+        "2400",
+        "0.1",
+    )
+    assert start.curriculum["timeline"][1]["handoff"] == "current"
+
+
+def test_a_reset_applies_to_the_weights_handed_over(faulty, monkeypatch, tmp_path):
+    """The hand-off comes before the resets: the new stage starts from the best snapshot's
+    weights with a fresh optimizer and fresh normaliser statistics, not the snapshot's."""
+    run = tmp_path / "run"
+    cfg = cfg_of(
+        "total_frames=2800", "curriculum.reset_optimizer=true", "curriculum.reset_normalizer=true"
+    )
+    trainer, script = scripted_trainer(monkeypatch, cfg, run, [0.2, 0.9, 0.1, 0.5])
+    trainer.run_training()
+    best = next(s for s in script.seen if s["frames"] == 1600)
+    _, start = load_checkpoint(checkpoint_path(run / "checkpoints", 2400))
+    assert optimizer_moments(best["optimizer"]) and not start.optimizer["state"]
+    weights = [k for k in start.actor if "obs_norm" not in k]
+    assert_same({k: start.actor[k] for k in weights}, {k: best["actor"][k] for k in weights})
+    assert best["actor"]["trunk.obs_norm.count"] > 1
+    assert float(start.actor["trunk.obs_norm.count"]) < 1  # reset after the hand-off
+    assert float(start.reward_scaler["stats.count"]) < 1
+    event = stage_start(run, 1)
+    assert event["reset_optimizer"] is True and event["reset_normalizer"] is True
+    assert (event["handoff"], event["handoff_frame"]) == ("best", 1600)
 
 
 def test_without_an_evaluated_snapshot_the_handoff_falls_back_to_current(
@@ -162,12 +198,12 @@ def test_the_snapshot_survives_resume(faulty, monkeypatch, tmp_path):
     first.run_training()
     best = next(s for s in script.seen if s["frames"] == 1600)
     _, saved = load_checkpoint(run)
-    snapshot = saved["stage_best"]
+    snapshot = saved.stage_best
     assert (snapshot["stage"], snapshot["frame"], snapshot["value"]) == (0, 1600, 0.9)
     assert snapshot["metric"] == "eval/solved_fraction"
     assert_same(snapshot["actor"], best["actor"])
-    assert differs(saved["actor"], best["actor"])
-    assert _plain(saved["stage_best"])  # weights-only loadable: tensors and plain data
+    assert differs(saved.actor, best["actor"])
+    assert _plain(saved.stage_best)  # weights-only loadable: tensors and plain data
     # Resumed: the next evaluation (2800, worse) promotes; the stage still starts from 1600.
     second, script2 = scripted_trainer(
         monkeypatch, cfg_of("total_frames=3200", f"resume={run}"), run, [0.05, 0.3]
@@ -176,8 +212,8 @@ def test_the_snapshot_survives_resume(faulty, monkeypatch, tmp_path):
     second.run_training()
     assert [s["frames"] for s in script2.seen] == [2800, 3200]
     _, start = load_checkpoint(checkpoint_path(run / "checkpoints", 2800))
-    assert start["curriculum"]["index"] == 1
-    assert_same(start["actor"], best["actor"])
+    assert start.curriculum["index"] == 1
+    assert_same(start.actor, best["actor"])
     assert stage_start(run, 1)["handoff_frame"] == 1600
 
 

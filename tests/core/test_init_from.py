@@ -6,8 +6,8 @@ import pytest
 import torch
 
 from curriculum_rl import StageRecord
-from curriculum_rl.build import ConfigError
-from curriculum_rl.commands import show
+from curriculum_rl.cli import show
+from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.train.checkpoint import load_checkpoint, save_checkpoint
 from curriculum_rl.train.learner import check_init_from
 from curriculum_rl.train.run_dir import load_events, read_timeline
@@ -45,19 +45,18 @@ def test_init_from_copies_the_learner_and_starts_a_new_run_at_the_chosen_stage(s
     # networks, with their sizes from the checkpoint's config
     assert trainer.cfg.algo.lstm_hidden == 32 and trainer.actor.trunk.lstm.hidden_size == 32
     assert cfg.algo.lstm_hidden == 64  # the caller's config is left alone
-    same(trainer.actor.state_dict(), saved["actor"])
-    same(trainer.critic.state_dict(), saved["critic"])
-    assert trainer.obs_norm.count.item() == saved["actor"]["trunk.obs_norm.count"].item() > 1
+    same(trainer.actor.state_dict(), saved.actor)
+    same(trainer.critic.state_dict(), saved.critic)
+    assert trainer.obs_norm.count.item() == saved.actor["trunk.obs_norm.count"].item() > 1
     scaler = trainer.reward_scaler.state_dict()
     same(
         {k: v for k, v in scaler.items() if k.startswith("stats.")},
-        {k: v for k, v in saved["reward_scaler"].items() if k.startswith("stats.")},
+        {k: v for k, v in saved.reward_scaler.items() if k.startswith("stats.")},
     )
     assert not scaler["returns"].any()  # this run's episodes start afresh
     moments = trainer.ppo.state_dict()["state"]
     assert moments and all(
-        torch.equal(moments[i]["exp_avg"], saved["optimizer"]["state"][i]["exp_avg"])
-        for i in moments
+        torch.equal(moments[i]["exp_avg"], saved.optimizer["state"][i]["exp_avg"]) for i in moments
     )
     # a new run: frames 0, the curriculum at the chosen stage, nothing resumed
     assert trainer.counters.frames == 0 and trainer.stage_best.state is None
@@ -80,18 +79,17 @@ def test_init_from_copies_the_learner_and_starts_a_new_run_at_the_chosen_stage(s
     ]
     assert init["optimizer"] == "loaded" and init["architecture"]["lstm_hidden"] == 32
     assert init["start_stage"] == "distance_1" and events[2]["stage"] == 2
-    assert load_checkpoint(run)[1]["counters"]["frames"] == 800
-    assert load_checkpoint(source)[1]["counters"]["frames"] == 1600  # the source is untouched
+    assert load_checkpoint(run)[1].counters.frames == 800
+    assert load_checkpoint(source)[1].counters.frames == 1600  # the source is untouched
 
 
 def test_an_optimizer_state_of_other_shapes_is_skipped_and_said_so(source, tmp_path):
-    path, payload = load_checkpoint(source)
-    payload["optimizer"]["state"][0]["exp_avg"] = torch.zeros(3)
-    del payload["format"]
-    odd = save_checkpoint(tmp_path / "odd.pt", payload)
+    path, state = load_checkpoint(source)
+    state.optimizer["state"][0]["exp_avg"] = torch.zeros(3)
+    odd = save_checkpoint(tmp_path / "odd.pt", state)
     trainer = Trainer(cfg_of("total_frames=400", f"init_from={odd}"), tmp_path / "new")
     assert not trainer.ppo.state_dict()["state"]  # a fresh Adam
-    same(trainer.actor.state_dict(), payload["actor"])
+    same(trainer.actor.state_dict(), state.actor)
     trainer.run_training()
     init = next(
         e for e in load_events(tmp_path / "new" / "events.jsonl") if e["event"] == "init_from"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 from curriculum_rl.train.checkpoint import list_checkpoints, load_checkpoint, save_checkpoint
@@ -24,20 +25,22 @@ def test_a_run_resumes_with_another_env_count_and_worker_layout(tmp_path):
     )
     assert result.frames == 1600
     _, after = load_checkpoint(run)
-    assert after["reward_scaler"]["returns"].shape == (4,)
+    assert after.reward_scaler["returns"].shape == (4,)
     # the reward statistics carried over (and kept counting), only the per-env returns restarted
-    assert after["reward_scaler"]["stats.count"] > before["reward_scaler"]["stats.count"]
+    assert after.reward_scaler["stats.count"] > before.reward_scaler["stats.count"]
 
 
 def test_versions_are_recorded_and_a_change_is_warned_about_on_resume(tmp_path, caplog):
     require_pointmass()
     run = tmp_path / "run"
     train(cfg("total_frames=800"), run)
-    path, payload = load_checkpoint(run)
+    path, state = load_checkpoint(run)
     versions = json.loads((run / "versions.json").read_text())
-    assert versions == payload["versions"]
+    assert versions == state.versions
     assert versions["torch"] and versions["mujoco"] and versions["curriculum-rl"] == "0.1.0"
-    save_checkpoint(path, {**payload, "versions": {**payload["versions"], "torch": "1.11.0"}})
+    save_checkpoint(
+        path, dataclasses.replace(state, versions={**state.versions, "torch": "1.11.0"})
+    )
     train(cfg("total_frames=1600", f"resume={run}"), run)
     assert f"torch 1.11.0 -> {versions['torch']}" in caplog.text
     (event,) = [e for e in load_events(run / "events.jsonl") if e["event"] == "versions_changed"]
@@ -88,8 +91,8 @@ def test_resume_continues_the_saved_config_with_the_command_lines_overrides_on_t
     log = (run / "cli.log").read_text()  # the project's lines go to Hydra's job log too
     assert "resume: the config saved in" in log and "resume: the config saved in" in out.stdout
     assert "algo.epochs 1 -> 2" in log and "total_frames 800 -> 1600" in log
-    _, payload = load_checkpoint(run)
-    saved = payload["config"]
+    _, state = load_checkpoint(run)
+    saved = state.config
     assert saved["algo"]["lr"] == 0.0001  # from the saved config, not the default
     assert saved["algo"]["epochs"] == 2 and saved["collector"]["num_envs"] == 8  # TINY kept
     for bad, message in (
@@ -124,5 +127,5 @@ def test_a_stop_requested_mid_batch_drops_the_partial_batch(tmp_path):
             return object()
 
     trainer._collector = Collector()
-    assert trainer._iteration(progress=None, stop=stop) is False
+    assert trainer._collect(200, stop) is None
     assert len(calls) == 1 and trainer.counters.frames == 0 and trainer.counters.iterations == 0

@@ -66,10 +66,10 @@ def test_a_collector_carries_recurrent_state_and_resets_it_at_episode_starts():
     require_pointmass()
     from torchrl.collectors import Collector
 
-    from curriculum_rl.build import EnvFactory
     from curriculum_rl.models.normalization import RunningMeanStd
     from curriculum_rl.models.policy import CollectorPolicy
     from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic
+    from curriculum_rl.run_objects import EnvFactory
     from curriculum_rl.train.collection import _worker_env
     from curriculum_rl_pointmass.env import PointMassEnvConfig, PointMassParams, make_env
 
@@ -104,7 +104,7 @@ def test_make_vec_steps_the_batched_env_with_next_step_autoreset():
     import gymnasium as gym
 
     import curriculum_rl_tasks.baoding  # noqa: F401  (registers the ids)
-    from curriculum_rl.envs.gym_adapter import make_gym_vector_env
+    from curriculum_rl.gym_ids import make_gym_vector_env
 
     vec = gym.make_vec(
         "curriculum_rl/BaodingP1-v0", num_envs=4, vectorization_mode="vector_entry_point"

@@ -8,7 +8,7 @@ import math
 import pytest
 import torch
 
-from curriculum_rl.train.checkpoint import list_checkpoints, load_checkpoint
+from curriculum_rl.train.checkpoint import list_checkpoints, load_checkpoint, safe_torch_load
 from curriculum_rl.train.run_dir import load_events, read_metrics, read_timeline
 from curriculum_rl.train.trainer import Trainer, train
 from tests.helpers import TINY, compose, require_pointmass
@@ -98,12 +98,14 @@ def test_run_directory_holds_config_metrics_timeline_checkpoints_and_figure(tmp_
     ):
         assert key in metrics, key
     assert result.frames == 2400
-    path, payload = load_checkpoint(run)
-    assert payload["counters"]["frames"] == 2400
+    path, state = load_checkpoint(run)
+    assert state.counters.frames == 2400
+    on_disk = safe_torch_load(path)
     assert {"actor", "critic", "optimizer", "reward_scaler", "curriculum", "rng", "config"} <= set(
-        payload
+        on_disk
     )
-    assert "obs_norm.mean" in " ".join(payload["actor"])  # normaliser statistics are saved
+    assert on_disk["counters"]["frames"] == 2400
+    assert "obs_norm.mean" in " ".join(state.actor)  # normaliser statistics are saved
 
 
 def test_resume_continues_at_the_same_stage_and_frame_count(faulty, tmp_path):
@@ -114,9 +116,9 @@ def test_resume_continues_at_the_same_stage_and_frame_count(faulty, tmp_path):
     cfg = faulty_cfg("total_frames=4000", "curriculum.params.frames=1600", f"resume={run}")
     trainer = Trainer(cfg, run)
     assert trainer.counters.frames == 2400 and trainer.curriculum.index == 1
-    assert trainer.counters.frames_in_stage == saved["counters"]["frames_in_stage"]
+    assert trainer.counters.frames_in_stage == saved.counters.frames_in_stage
     for name, value in trainer.actor.state_dict().items():
-        torch.testing.assert_close(value, saved["actor"][name])
+        torch.testing.assert_close(value, saved.actor[name])
     result = trainer.run_training()
     assert (result.stage, result.frames) == (2, 4000)
     # the same stage starts as without the interruption (see the budget test above)
@@ -133,7 +135,7 @@ def test_multiple_env_workers_train_and_promote(faulty, tmp_path):
 
 def test_unknown_curriculum_for_the_task_fails_before_any_work(tmp_path):
     require_pointmass()
-    from curriculum_rl.build import ConfigError
+    from curriculum_rl.config.errors import ConfigError
 
     with pytest.raises(ConfigError, match="curriculum choices"):
         Trainer(compose(["task=pointmass", "curriculum.name=sds"]), tmp_path / "run")
@@ -220,7 +222,7 @@ def test_the_learner_path_keeps_to_its_device_on_meta(tmp_path):
     advantages, the value targets, the actor's step and the normaliser's update all stay on
     it. (The update's minibatch loop cannot run on meta: its length-bucketed LSTM segments and
     TorchRL's loss read values, so that part is exercised with acting copies above.)"""
-    from curriculum_rl.train import trainer as trainer_module
+    from curriculum_rl.models.recurrent import build_networks
     from curriculum_rl.train.ppo import PPO
 
     require_pointmass()
@@ -240,7 +242,7 @@ def test_the_learner_path_keeps_to_its_device_on_meta(tmp_path):
         run.run_training()
     batch = seen["batch"]
     obs_dim, act_dim = batch["observation"].shape[-1], batch["action"].shape[-1]
-    actor, critic = trainer_module.build_networks(cfg, obs_dim, act_dim)
+    actor, critic = build_networks(cfg, obs_dim, act_dim)
     # TorchRL's ClipPPOLoss reads its coefficients' values when built: build it, then move.
     ppo = PPO(actor, critic, run.curriculum.algo_settings(run.base_algo))
     meta = torch.device("meta")

@@ -13,7 +13,7 @@ import time
 import pytest
 
 from curriculum_rl import list_tasks
-from curriculum_rl.commands import load_checkpoint_context
+from curriculum_rl.train.checkpoint import load_checkpoint_context
 from curriculum_rl.train.evaluation import EvalResult, run_episodes
 from curriculum_rl.train.run_dir import read_timeline
 from curriculum_rl.train.trainer import train

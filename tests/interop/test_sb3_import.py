@@ -77,7 +77,7 @@ def sb3_layout_actions(weights: dict, mean: np.ndarray, var: np.ndarray, obs: np
 
 def _one_episode(checkpoint: Path, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """Observations and clipped actions of one deterministic episode of the imported policy."""
-    from curriculum_rl.commands import load_checkpoint_context
+    from curriculum_rl.train.checkpoint import load_checkpoint_context
     from curriculum_rl.train.evaluation import iter_policy_steps
 
     ctx = load_checkpoint_context(checkpoint)
@@ -322,10 +322,10 @@ def test_an_imported_checkpoint_resumes_and_trains(reference, tmp_path):
     result = train(cfg, run)
     assert result.frames == 256 and result.stage == 0
     _, after = load_checkpoint(run)
-    moved = after["actor"]["head.mean.weight"] - before["actor"]["head.mean.weight"]
+    moved = after.actor["head.mean.weight"] - before.actor["head.mean.weight"]
     assert 0 < float(moved.abs().max()) < 1e-2  # trained on, from the imported weights
-    assert float(after["actor"]["trunk.obs_norm.count"]) > float(
-        before["actor"]["trunk.obs_norm.count"]
+    assert float(after.actor["trunk.obs_norm.count"]) > float(
+        before.actor["trunk.obs_norm.count"]
     )  # the imported normaliser's ~9.4M samples keep counting
 
 
@@ -345,5 +345,5 @@ def test_a_run_starts_from_the_imported_policy_at_a_later_stage(imported, tmp_pa
     assert event["architecture"]["lstm_hidden"] == 256
     _, source = load_checkpoint(imported)
     _, after = load_checkpoint(run)
-    imported_count = float(source["actor"]["trunk.obs_norm.count"])
-    assert float(after["actor"]["trunk.obs_norm.count"]) == imported_count + 256
+    imported_count = float(source.actor["trunk.obs_norm.count"])
+    assert float(after.actor["trunk.obs_norm.count"]) == imported_count + 256

@@ -12,12 +12,13 @@ import copy
 from collections.abc import Callable, Iterator
 from typing import Any
 
+import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import StepResult
-from curriculum_rl_tasks import objects
+from curriculum_rl.envs.batched import RecordableEnv, StepResult, episode_keys
+from curriculum_rl_tasks.myohand import hand_spec, object_scene
 from tests.helpers import add_test_plugin
 
 MakeEnv = Callable[..., Any]
@@ -50,6 +51,20 @@ def env_fixture(env_type: type, config_type: type, default_params: Any) -> Any:
     return make_env
 
 
+def gymnasium_step(env_id: str, observation_size: int, **kwargs: Any) -> Any:
+    """``gym.make(env_id, **kwargs)`` resets (seed 0) to ``observation_size`` observations with
+    39 actions and takes a finite zero-action step; returns its batched env (closed)."""
+    env = gym.make(env_id, **kwargs)
+    try:
+        obs, _ = env.reset(seed=0)
+        assert obs.shape == (observation_size,) and env.action_space.shape == (39,)
+        obs, reward, *_ = env.step(np.zeros(39, np.float32))
+        assert np.isfinite(obs).all() and np.isfinite(reward)
+        return env.unwrapped.batched
+    finally:
+        env.close()
+
+
 def plugin_fixture(name: str) -> Any:
     """A ``registered`` fixture: task ``name`` resolvable by ``load_task`` (its entry point)."""
 
@@ -72,6 +87,129 @@ def rollout(env: Any, steps: int = 25, seed: int = 7) -> np.ndarray:
         if done.any():
             out.append(env.reset(done))
     return np.stack(out)
+
+
+def check_protocol(
+    make_env: MakeEnv,
+    observation_size: int,
+    episode_steps: int,
+    dt: float,
+    task_stats: tuple[str, ...],
+) -> Any:
+    """A 3-env batch is a ``RecordableEnv`` with these sizes (39 muscles) and control step,
+    whose episode statistics are the common ones, then ``task_stats``, all of them reported by a
+    step with float32 rewards; returns the env. (Membership of ``BatchedEnv`` and the shapes and
+    dtypes of observations and rewards: ``tests/tasks/test_contract.py``.)"""
+    env = make_env(3)
+    assert isinstance(env, RecordableEnv)
+    assert (env.observation_size, env.action_size, env.max_episode_steps) == (
+        observation_size, 39, episode_steps,
+    )  # fmt: skip
+    assert env.dt == pytest.approx(dt)
+    assert episode_keys(env) == (
+        "episode_return", "episode_length", "unstable", "solved_fraction", *task_stats,
+    )  # fmt: skip
+    env.reset()
+    result = env.step(np.zeros((3, 39)))
+    assert set(result.episode) == set(episode_keys(env))
+    assert result.reward.dtype == np.float32
+    return env
+
+
+def check_observation_rows(
+    env: Any, check: Callable[[Any, np.ndarray, int], None], steps: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``check(env, obs, i)`` for every env of ``env`` after ``reset`` and again after ``steps``
+    random-action steps; returns both observations."""
+    first = env.reset()
+    for i in range(env.num_envs):
+        check(env, first, i)
+    actions = random_actions(env.num_envs)
+    obs = first
+    for _ in range(steps):
+        obs = env.step(next(actions)).observation
+    for i in range(env.num_envs):
+        check(env, obs, i)
+    return first, obs
+
+
+def proprio_observation(make_env: MakeEnv, *params: Any) -> tuple[Any, np.ndarray]:
+    """A 2-env batch with the ``proprio`` observation (``params`` as ``make_env`` takes them)
+    and its observation after 3 random-action steps from reset."""
+    env = make_env(2, *params, observation="proprio")
+    env.reset()
+    actions = random_actions(2)
+    for _ in range(3):
+        obs = env.step(next(actions)).observation
+    return env, obs
+
+
+def steps_until_an_end(
+    env: Any, steps: int, actions: Callable[[np.ndarray], np.ndarray] | None = None
+) -> Iterator[tuple[np.ndarray, StepResult]]:
+    """``(previous observation, result)`` of up to ``steps`` random-action steps from reset
+    (``actions`` maps the uniform draws), until the first step that ends an episode."""
+    prev = env.reset()
+    draws = random_actions(env.num_envs)
+    for _ in range(steps):
+        a = next(draws)
+        r = env.step(a if actions is None else actions(a))
+        yield prev, r
+        if (r.terminated | r.truncated).any():
+            return
+        prev = r.observation
+
+
+def recorded_step(env: Any) -> tuple[StepResult, dict[str, np.ndarray]]:
+    """One random-action step of ``env`` from reset and its ``step_record``."""
+    env.reset()
+    r = env.step(next(random_actions(env.num_envs)))
+    return r, env.step_record()
+
+
+def check_recorded_reward(
+    rec: dict[str, np.ndarray],
+    terms: tuple[str, ...],
+    weights: Any,
+    reward: np.ndarray,
+    abs: float = 1e-5,  # noqa: A002
+) -> None:
+    """The recorded reward terms (``reward/<term>``), weighted, sum to each env's reward."""
+    recorded = np.stack([rec[f"reward/{t}"] for t in terms], 1)
+    assert recorded @ np.asarray(weights, dtype=np.float64) == pytest.approx(reward, abs=abs)
+
+
+def block_norms(obs: np.ndarray, layout: dict[str, slice], block: str) -> np.ndarray:
+    """The norm of each env's ``block`` of the observations ``obs``."""
+    return np.linalg.norm(obs[:, layout[block]].astype(np.float64), axis=1)
+
+
+def check_free_hand_episode_stats(
+    env: Any, layout: dict[str, slice], error: str, threshold: float, stat: str
+) -> StepResult:
+    """Random-action episodes of an object-free hand task until every env ended once: at each
+    end ``solved_fraction`` is the steps whose ``error`` norm was below ``threshold`` over the
+    whole horizon, ``stat`` the last error norm and ``effort`` the mean ``||act|| / 39``; returns
+    the last step's result."""
+    n, horizon = env.num_envs, env.max_episode_steps
+    env.reset()
+    actions = random_actions(n)
+    solved, effort = np.zeros(n), np.zeros(n)
+    ended = np.zeros(n, dtype=bool)
+    while not ended.all():
+        r = env.step(next(actions))
+        running = ~ended
+        e = block_norms(r.observation, layout, error)
+        solved[running] += e[running] < threshold
+        effort[running] += block_norms(r.observation[running], layout, "act") / 39
+        done = (r.terminated | r.truncated) & running
+        for i in np.flatnonzero(done):
+            length = r.episode["episode_length"][i]
+            assert r.episode["solved_fraction"][i] == pytest.approx(solved[i] / horizon)
+            assert r.episode[stat][i] == pytest.approx(e[i], rel=1e-5)
+            assert r.episode["effort"][i] == pytest.approx(effort[i] / length, rel=1e-5)
+        ended |= done
+    return r
 
 
 def check_seeding_beyond_the_contract(make_env: MakeEnv, params: Any, n: int) -> None:
@@ -182,10 +320,28 @@ def float_fields(m: mujoco.MjModel) -> dict[str, np.ndarray]:
     return out
 
 
+def check_matches_a_fresh_compile(changed: mujoco.MjModel, spec: mujoco.MjSpec) -> None:
+    """Every floating-point array of ``changed`` (a model edited in place) equals that of
+    ``spec`` compiled from scratch, and so do the statistics ``meaninertia`` and ``meanmass``."""
+    fresh = hand_spec.compile_spec(spec)
+    got, want = float_fields(changed), float_fields(fresh)
+    assert got.keys() == want.keys()
+    bad = [k for k in got if not np.allclose(got[k], want[k], rtol=1e-9, atol=1e-12)]
+    assert bad == []
+    assert changed.stat.meaninertia == pytest.approx(fresh.stat.meaninertia, rel=1e-12)
+    assert changed.stat.meanmass == pytest.approx(fresh.stat.meanmass, rel=1e-12)
+
+
+def check_back_to(changed: mujoco.MjModel, original: mujoco.MjModel) -> None:
+    """Every floating-point array of ``changed`` is back to ``original``'s."""
+    orig = float_fields(original)
+    assert [k for k, v in float_fields(changed).items() if not np.allclose(v, orig[k])] == []
+
+
 def offset_in_trapezium(scene: Any) -> np.ndarray:
     """The object's start position in the ``trapezium_r`` frame at the start pose."""
     d = mujoco.MjData(scene.model)
-    d.qpos[:23] = objects.start_qpos()
+    d.qpos[:23] = object_scene.start_qpos()
     mujoco.mj_kinematics(scene.model, d)
     trap = scene.model.body("trapezium_r").id
     return d.xmat[trap].reshape(3, 3).T @ (scene.frame.pos - d.xpos[trap])

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from curriculum_rl import BatchedEnv, list_tasks, load_task
-from curriculum_rl.build import build_curriculum, required_params, resolve_env_config
 from curriculum_rl.envs.batched import episode_keys
+from curriculum_rl.run_objects import build_curriculum, required_params, resolve_env_config
 
 STEPS = 30
 

@@ -7,9 +7,10 @@ import dataclasses
 import pytest
 
 from curriculum_rl import load_task
-from curriculum_rl.build import ConfigError, resolve_env_config
-from curriculum_rl_tasks import myohand
-from curriculum_rl_tasks.hand_env import HandEnvConfig
+from curriculum_rl.config.errors import ConfigError
+from curriculum_rl.run_objects import resolve_env_config
+from curriculum_rl_tasks.myohand import hand_spec
+from curriculum_rl_tasks.myohand.hand_env import HandEnvConfig
 
 HAND_FIELDS = (
     "observation", "action_mapping", "physics_threads", "frame_skip", "episode_steps",
@@ -18,11 +19,11 @@ HAND_FIELDS = (
 )  # fmt: skip
 # Per task: (frame_skip, episode_steps, hand build, extra fields with their defaults).
 TASKS = {
-    "baoding": (10, 200, myohand.LEGACY, {"rsi": "reference", "ball_physics": "reference_2022"}),
-    "hand_pose": (10, 100, myohand.COMPOSED, {}),
-    "hand_reach": (10, 100, myohand.COMPOSED, {}),
-    "pen": (5, 100, myohand.LEGACY, {"object_hinge_armature": 1e-6}),
-    "reorient": (5, 150, myohand.LEGACY, {"object_hinge_armature": 1e-6}),
+    "baoding": (10, 200, hand_spec.LEGACY, {"rsi": "reference", "ball_physics": "reference_2022"}),
+    "hand_pose": (10, 100, hand_spec.COMPOSED, {}),
+    "hand_reach": (10, 100, hand_spec.COMPOSED, {}),
+    "pen": (5, 100, hand_spec.LEGACY, {"object_hinge_armature": 1e-6}),
+    "reorient": (5, 150, hand_spec.LEGACY, {"object_hinge_armature": 1e-6}),
 }
 
 

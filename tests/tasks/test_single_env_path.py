@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from curriculum_rl import list_tasks, load_task
-from curriculum_rl.build import build_curriculum, resolve_env_config
-from curriculum_rl_tasks.hand_env import HandEnvConfig
+from curriculum_rl.run_objects import build_curriculum, resolve_env_config
+from curriculum_rl_tasks.myohand.hand_env import HandEnvConfig
 
 HAND_TASKS = [t for t in list_tasks() if issubclass(load_task(t).env_config_type, HandEnvConfig)]
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 
 from curriculum_rl_tasks.baoding.env import OBS_LAYOUT, BaodingEnv
-from curriculum_rl_tasks.baoding.model import TARGET_CENTER
 from curriculum_rl_tasks.baoding.params import PHASE_1, BaodingEnvConfig
+from curriculum_rl_tasks.baoding.scene import TARGET_CENTER
 from tests.tasks.helpers import env_fixture
 
 J = OBS_LAYOUT["joints"]

@@ -5,16 +5,15 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
-from types import SimpleNamespace
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
 from curriculum_rl import Curriculum
-from curriculum_rl.build import to_container
 from curriculum_rl.curriculum.criteria import AnyOf, Never
-from curriculum_rl.train.trainer import Trainer
+from curriculum_rl.run_objects import to_container
+from curriculum_rl.train.ppo import check_batch_shapes
 from curriculum_rl_tasks.baoding import curricula
 from curriculum_rl_tasks.baoding.params import PHASE_1, PHASE_2, STATIC
 from tests.helpers import compose
@@ -162,7 +161,8 @@ def test_late_minibatches_hold_whole_env_runs_as_sb3_contrib_did():
         cur.index = i
         a = cur.algo_settings(base)
         rows.append((a["steps_per_env"], a["minibatch_size"], a["sequence_length"]))
-        Trainer._check_batch_shapes(SimpleNamespace(cfg=cfg), a)  # the trainer accepts it
+        c = cfg.collector  # the trainer accepts it
+        check_batch_shapes(a, int(c.num_envs), int(c.rollout_length))
     assert rows[:23] == [(128, 32, 32)] * 23
     assert rows[23:25] == [(4096, 1024, 1024)] * 2  # steps 24-25
     assert rows[25:29] == [(4096, 4096, 4096)] * 4  # steps 26-29

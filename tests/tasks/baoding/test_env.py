@@ -10,19 +10,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import CONDITION, episode_keys
-from curriculum_rl_tasks import myohand
-from curriculum_rl_tasks.baoding import model as bm
+from curriculum_rl.envs.batched import CONDITION, RecordableEnv
+from curriculum_rl_tasks.baoding import scene as bm
 from curriculum_rl_tasks.baoding.env import OBS_LAYOUT
 from curriculum_rl_tasks.baoding.params import CCW, CW, HOLD, PHASE_1, PHASE_2, START_ANGLE
-from tests.tasks.helpers import (
-    check_action_mappings,
-    check_done_envs_stay_frozen,
-    check_instability_ends_only_that_episode,
-    check_muscle_state,
-    check_seeding_beyond_the_contract,
-    random_actions,
-)
+from curriculum_rl_tasks.myohand import hand_spec
+from tests.tasks import helpers
 
 from .conftest import NO_DROP, J, target_angle, target_local, wrap
 
@@ -30,24 +23,14 @@ DT = 0.025
 
 
 def test_protocol(make_env) -> None:
-    # BatchedEnv membership, observation shape/dtype and reward shape: test_contract.py.
-    env = make_env(3)
-    assert (env.observation_size, env.action_size, env.max_episode_steps) == (86, 39, 200)
-    assert env.dt == pytest.approx(DT)
-    assert episode_keys(env) == (
-        "episode_return", "episode_length", "unstable", "solved_fraction", "effort", CONDITION
-    )  # fmt: skip
-    env.reset()
-    result = env.step(np.zeros((3, 39)))
-    assert set(result.episode) == set(episode_keys(env))
-    assert result.reward.dtype == np.float32
+    helpers.check_protocol(make_env, 86, 200, DT, ("effort", CONDITION))
 
 
 def test_reset_state(make_env) -> None:
     env = make_env(2)
     obs = env.reset()
     assert obs[:, J["hand_qpos"]] == pytest.approx(
-        np.tile(myohand.palm_up_qpos(), (2, 1)), abs=1e-7
+        np.tile(hand_spec.palm_up_qpos(), (2, 1)), abs=1e-7
     )
     assert obs[:, J["ball1_pos"]] == pytest.approx(
         np.tile(bm.LEGACY_BALL_START[0], (2, 1)), abs=2e-5
@@ -89,34 +72,23 @@ def test_observation_layout(make_env) -> None:
         ("target2_pos", 38, 41), ("target1_err", 41, 44), ("target2_err", 44, 47),
         ("act", 47, 86),
     ]  # fmt: skip
-    env = make_env(2)
-    obs = env.reset()
-    _check_layout(env, obs, 0)
-    actions = random_actions(2)
-    for _ in range(4):
-        obs = env.step(next(actions)).observation
-    for i in range(2):
-        _check_layout(env, obs, i)
+    _, obs = helpers.check_observation_rows(make_env(2), _check_layout, 4)
     assert obs[:, J["act"]].min() > 0.0  # muscles activated
 
 
 def test_proprio_variant(make_env) -> None:
-    env = make_env(2, observation="proprio")
+    env, obs = helpers.proprio_observation(make_env)
     layout = OBS_LAYOUT["proprio"]
     assert env.observation_size == 180 and layout["act"] == slice(141, 180)
-    env.reset()
-    actions = random_actions(2)
-    for _ in range(3):
-        obs = env.step(next(actions)).observation
     assert obs.shape == (2, 180)
-    check_muscle_state(env, obs, 1)
+    helpers.check_muscle_state(env, obs, 1)
     joints = OBS_LAYOUT["joints"]
     for key in ("ball1_pos", "target2_err", "act"):
         assert layout[key].stop - layout[key].start == joints[key].stop - joints[key].start
 
 
 def test_action_mappings(make_env) -> None:
-    want = check_action_mappings(make_env)["linear"]
+    want = helpers.check_action_mappings(make_env)["linear"]
     assert want[1, :3] == pytest.approx([0.0, 1.0, 0.75])  # linear: clipped, then (a + 1) / 2
 
 
@@ -145,7 +117,7 @@ def test_target_trajectory(make_env, task: str, sign: float) -> None:
         assert wrap(ang[0] - ang[1] - math.pi) == pytest.approx(0.0, abs=1e-3)
         theta0.append(ang[0])
         radii.append((xr, yr))
-    actions = random_actions(2)
+    actions = helpers.random_actions(2)
     for k in range(1, 201):
         result = env.step(next(actions))
         if k in (1, 2, 37, 100, 200):
@@ -163,7 +135,7 @@ def test_static_period_holds_the_targets(make_env) -> None:
     env = make_env(1, dataclasses.replace(NO_DROP, period=math.inf, rsi_probability=1.0))
     obs = env.reset()
     start = target_angle(target_local(env, obs, 0), 0.025, 0.028)
-    actions = random_actions(1)
+    actions = helpers.random_actions(1)
     for _ in range(10):
         obs = env.step(next(actions)).observation
     assert target_angle(target_local(env, obs, 0), 0.025, 0.028) == pytest.approx(start, abs=1e-3)
@@ -197,7 +169,7 @@ def _zero_action_step(env, i: int) -> tuple[np.ndarray, np.ndarray]:
     ``(targets' world x, y [2, 2], muscle activations [39])``."""
     m = env.sim.models[i]
     d = mujoco.MjData(m)
-    d.qpos[: myohand.NUM_JOINTS] = myohand.palm_up_qpos()
+    d.qpos[: hand_spec.NUM_JOINTS] = hand_spec.palm_up_qpos()
     d.ctrl[:] = 1.0 / (1.0 + math.exp(2.5))  # the sigmoid map of a = 0
     mujoco.mj_step(m, d, 10)
     mujoco.mj_kinematics(m, d)
@@ -218,7 +190,7 @@ def test_reference_rsi_relocates_the_balls_after_one_zero_action_step(make_env) 
         for b, adr in enumerate(env.scene.ball_qpos):
             assert env.qpos[i, adr : adr + 2] == pytest.approx(targets_xy[b], abs=1e-9)
             assert env.qpos[i, adr + 2] == pytest.approx(start_z[b], abs=1e-12)
-        assert obs[i, J["hand_qpos"]] == pytest.approx(myohand.palm_up_qpos(), abs=1e-6)
+        assert obs[i, J["hand_qpos"]] == pytest.approx(hand_spec.palm_up_qpos(), abs=1e-6)
         assert not env.qvel[i].any()
         assert obs[i, J["act"]] == pytest.approx(act, abs=1e-6) and act.min() > 0.0
         # The reset observation shows the targets on the start pose: a few mm from the balls,
@@ -285,7 +257,7 @@ def test_finger_noise(make_env) -> None:
 def test_drop_terminates(make_env) -> None:
     env = make_env(4)
     env.reset()
-    actions = random_actions(4)
+    actions = helpers.random_actions(4)
     ended = np.zeros(4, dtype=bool)
     for _ in range(80):
         r = env.step(next(actions))
@@ -303,7 +275,7 @@ def test_reward_terms(make_env) -> None:
     params = dataclasses.replace(PHASE_1, weight_act_reg=0.7, weight_pos_dist_2=2.0)
     env = make_env(4, params)
     env.reset()
-    actions = random_actions(4)
+    actions = helpers.random_actions(4)
     for _ in range(6):
         r = env.step(next(actions))
         o = r.observation.astype(np.float64)
@@ -321,7 +293,7 @@ def test_solved_fraction_is_equation_1(make_env) -> None:
     params = dataclasses.replace(NO_DROP, success_radius=10.0)
     env = make_env(2, params)
     env.reset()
-    actions = random_actions(2)
+    actions = helpers.random_actions(2)
     rewards, effort = [], []
     for _ in range(200):
         r = env.step(next(actions))
@@ -337,7 +309,7 @@ def test_solved_fraction_is_equation_1(make_env) -> None:
 def test_early_drop_counts_remaining_steps_unsolved(make_env) -> None:
     env = make_env(3, dataclasses.replace(PHASE_1, success_radius=10.0))
     env.reset()
-    actions = random_actions(3)
+    actions = helpers.random_actions(3)
     lengths = {}
     while len(lengths) < 3:
         r = env.step(next(actions))
@@ -350,13 +322,15 @@ def test_early_drop_counts_remaining_steps_unsolved(make_env) -> None:
 
 
 def test_done_envs_stay_frozen(make_env) -> None:
-    check_done_envs_stay_frozen(make_env(2, dataclasses.replace(PHASE_1, drop_threshold=10.0)))
+    helpers.check_done_envs_stay_frozen(
+        make_env(2, dataclasses.replace(PHASE_1, drop_threshold=10.0))
+    )
 
 
 def test_seeding_is_deterministic(make_env) -> None:
     # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
     params = dataclasses.replace(PHASE_2, rsi_probability=0.5, finger_noise=0.5)
-    check_seeding_beyond_the_contract(make_env, params, 4)
+    helpers.check_seeding_beyond_the_contract(make_env, params, 4)
 
 
 def test_set_params_applies_at_next_reset_only(make_env) -> None:
@@ -364,7 +338,7 @@ def test_set_params_applies_at_next_reset_only(make_env) -> None:
     obs = env.reset()
     start = [target_angle(target_local(env, obs, i), 0.025, 0.028)[0] for i in range(2)]
     env.set_params(dataclasses.replace(NO_DROP, task="hold", x_radius=(0.03, 0.03)))
-    actions = random_actions(2)
+    actions = helpers.random_actions(2)
     for _ in range(10):
         obs = env.step(next(actions)).observation
     for i in range(2):  # still the old episode: rotating, old radius
@@ -404,7 +378,7 @@ def test_domain_randomisation_myosuite_3_is_consistent(make_env) -> None:
             assert (np.abs(np.array(friction) - (1.0, 0.005, 1e-4)) <= (0.2, 0.001, 2e-5)).all()
             geom = spec.geom(name)
             geom.size, geom.mass, geom.friction = [radius, 0.0, 0.0], mass, friction
-        fresh = myohand.compile_spec(spec)
+        fresh = hand_spec.compile_spec(spec)
         for field in ("geom_size", "geom_rbound", "geom_aabb", "geom_friction", "body_mass",
                       "body_inertia", "body_invweight0", "dof_invweight0", "dof_M0",
                       "body_subtreemass", "bvh_aabb"):  # fmt: skip
@@ -440,26 +414,19 @@ def test_domain_randomisation_reference_2022_writes_only_mass_size_friction(make
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:
-    check_instability_ends_only_that_episode(make_env)
+    helpers.check_instability_ends_only_that_episode(make_env)
 
 
 def test_recordable_env(make_env) -> None:
-    from curriculum_rl.envs.batched import RecordableEnv
-
     env = make_env(3, PHASE_2)
     assert isinstance(env, RecordableEnv)
-    env.reset()
-    r = env.step(next(random_actions(3)))
-    rec = env.step_record()
+    r, rec = helpers.recorded_step(env)
     assert rec["qpos"].shape == (3, 23) and rec["ctrl"].shape == (3, 39)
     assert rec["qpos"] == pytest.approx(r.observation[:, J["hand_qpos"]], abs=1e-6)
     assert rec["muscle_act"] == pytest.approx(r.observation[:, J["act"]], abs=1e-6)
     assert rec["ctrl"][0] == pytest.approx(env.sim.datas[0].ctrl)
-    weights = np.array([1.0, 1.0, 1.0, 5.0, 0.0])
-    terms = np.stack(
-        [rec[f"reward/{t}"] for t in ("pos_dist_1", "pos_dist_2", "alive", "solved", "act_reg")], 1
-    )
-    assert terms @ weights == pytest.approx(r.reward, abs=1e-5)
+    names = ("pos_dist_1", "pos_dist_2", "alive", "solved", "act_reg")
+    helpers.check_recorded_reward(rec, names, (1.0, 1.0, 1.0, 5.0, 0.0), r.reward)
     ep = env.episode_record()
     assert ep[CONDITION] == pytest.approx(env.condition)
     assert ((ep["mass_1"] >= 0.03) & (ep["mass_1"] <= 0.3)).all()

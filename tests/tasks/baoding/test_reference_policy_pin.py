@@ -24,8 +24,8 @@ LENGTH_TOLERANCE, SOLVED_TOLERANCE = 8.0, 0.06
 
 
 def test_the_authors_step_01_policy_holds_the_balls_here(tmp_path) -> None:
-    from curriculum_rl.commands import load_checkpoint_context
     from curriculum_rl.interop.sb3 import import_sb3
+    from curriculum_rl.train.checkpoint import load_checkpoint_context
     from curriculum_rl.train.evaluation import run_episodes
 
     reference = reference_policy_dir()

@@ -9,18 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import RecordableEnv, episode_keys
 from curriculum_rl.envs.mujoco_batch import muscle_ctrl
 from curriculum_rl_tasks.hand_pose.env import OBS_LAYOUT
 from curriculum_rl_tasks.hand_pose.params import ASL_HIGH, ASL_LOW, MYOSUITE, PAPER
-from tests.tasks.helpers import (
-    check_action_mappings,
-    check_done_envs_stay_frozen,
-    check_instability_ends_only_that_episode,
-    check_muscle_state,
-    check_seeding_beyond_the_contract,
-    random_actions,
-)
+from tests.tasks import helpers
 
 from .conftest import J
 
@@ -29,18 +21,8 @@ LO, HI = np.array(ASL_LOW), np.array(ASL_HIGH)
 
 
 def test_protocol(make_env) -> None:
-    # BatchedEnv membership, observation shape/dtype and reward shape: test_contract.py.
-    env = make_env(3)
-    assert isinstance(env, RecordableEnv)
-    assert (env.observation_size, env.action_size, env.max_episode_steps) == (108, 39, 100)
-    assert env.dt == pytest.approx(DT) and env.scene.model.opt.timestep == 0.002
-    assert episode_keys(env) == (
-        "episode_return", "episode_length", "unstable", "solved_fraction", "pose_error", "effort"
-    )  # fmt: skip
-    env.reset()
-    result = env.step(np.zeros((3, 39)))
-    assert set(result.episode) == set(episode_keys(env))
-    assert result.reward.dtype == np.float32
+    env = helpers.check_protocol(make_env, 108, 100, DT, ("pose_error", "effort"))
+    assert env.scene.model.opt.timestep == 0.002
 
 
 def _check_layout(env, obs: np.ndarray, i: int) -> None:  # noqa: ANN001
@@ -58,27 +40,16 @@ def test_observation_layout(make_env) -> None:
     assert [(k, s.start, s.stop) for k, s in J.items()] == [
         ("hand_qpos", 0, 23), ("hand_qvel_dt", 23, 46), ("pose_err", 46, 69), ("act", 69, 108),
     ]  # fmt: skip
-    env = make_env(2)
-    obs = env.reset()
-    _check_layout(env, obs, 0)
-    assert not obs[:, J["hand_qvel_dt"]].any() and not obs[:, J["act"]].any()
-    actions = random_actions(2)
-    for _ in range(4):
-        obs = env.step(next(actions)).observation
-    for i in range(2):
-        _check_layout(env, obs, i)
+    first, obs = helpers.check_observation_rows(make_env(2), _check_layout, 4)
+    assert not first[:, J["hand_qvel_dt"]].any() and not first[:, J["act"]].any()
     assert obs[:, J["act"]].min() > 0.0 and np.abs(obs[:, J["hand_qvel_dt"]]).max() > 0.0
 
 
 def test_proprio_variant(make_env) -> None:
-    env = make_env(2, observation="proprio")
+    env, obs = helpers.proprio_observation(make_env)
     layout = OBS_LAYOUT["proprio"]
     assert env.observation_size == 202 and layout["act"] == slice(163, 202)
-    env.reset()
-    actions = random_actions(2)
-    for _ in range(3):
-        obs = env.step(next(actions)).observation
-    d = check_muscle_state(env, obs, 1)
+    d = helpers.check_muscle_state(env, obs, 1)
     assert obs[1, layout["pose_err"]] == pytest.approx(env.target[1] - d.qpos, abs=2e-6)
 
 
@@ -89,7 +60,7 @@ def test_stepping_is_plain_mj_step(make_env) -> None:
     m = env.sim.models[0]
     ref = mujoco.MjData(m)
     ref.qpos[:] = env.sim.datas[0].qpos
-    actions = random_actions(2)
+    actions = helpers.random_actions(2)
     for _ in range(20):
         a = next(actions)
         env.step(a)
@@ -101,7 +72,7 @@ def test_stepping_is_plain_mj_step(make_env) -> None:
 
 
 def test_action_mappings(make_env) -> None:
-    check_action_mappings(make_env)
+    helpers.check_action_mappings(make_env)
 
 
 def test_myosuite_sampling(make_env) -> None:
@@ -158,18 +129,15 @@ def test_reward_terms(make_env) -> None:
         far_threshold=5.0, weight_solved=3.0, weight_act_reg=0.7,
     )  # fmt: skip
     env = make_env(4, params)
-    env.reset()
-    actions = random_actions(4)
     seen = set()
-    for _ in range(20):
-        r = env.step(0.2 * next(actions) - 0.6)
-        o = r.observation.astype(np.float64)
-        e = np.linalg.norm(o[:, J["pose_err"]], axis=1)
-        act = np.linalg.norm(o[:, J["act"]], axis=1) / 39
+    for _, r in helpers.steps_until_an_end(env, 20, lambda a: 0.2 * a - 0.6):
+        e = helpers.block_norms(r.observation, J, "pose_err")
+        act = helpers.block_norms(r.observation, J, "act") / 39
         bonus = (e < 0.3) + (e < 0.45).astype(float)
         want = -e + 4.0 * bonus - 50.0 * (e > 5.0) - 0.7 * act + 3.0 * (e < 0.3)
         assert r.reward == pytest.approx(want, abs=1e-4)
         seen |= set(bonus.tolist())
+    assert not (r.terminated | r.truncated).any()  # every step of the 20 checked
     assert 2.0 in seen and len(seen) >= 2  # both bonuses paid, and not always
 
 
@@ -177,7 +145,7 @@ def test_far_error_terminates(make_env) -> None:
     params = dataclasses.replace(MYOSUITE, pose_threshold=0.1, far_threshold=2.0)
     env = make_env(8, params)
     env.reset()
-    actions = random_actions(8)
+    actions = helpers.random_actions(8)
     ended = np.zeros(8, dtype=bool)
     for _ in range(100):
         r = env.step(next(actions))
@@ -196,39 +164,20 @@ def test_solved_fraction_counts_the_full_horizon(make_env) -> None:
     params = dataclasses.replace(
         MYOSUITE, start="rest", target_distance=0.1, pose_threshold=0.5, far_threshold=1.0
     )
-    env = make_env(4, params)
-    env.reset()
-    actions = random_actions(4)
-    solved = np.zeros(4)
-    effort = np.zeros(4)
-    ended = np.zeros(4, dtype=bool)
-    while not ended.all():
-        r = env.step(next(actions))
-        o = r.observation.astype(np.float64)
-        running = ~ended
-        e = np.linalg.norm(o[:, J["pose_err"]], axis=1)
-        solved[running] += e[running] < 0.5
-        effort[running] += np.linalg.norm(o[running][:, J["act"]], axis=1) / 39
-        done = (r.terminated | r.truncated) & running
-        for i in np.flatnonzero(done):
-            length = r.episode["episode_length"][i]
-            assert r.episode["solved_fraction"][i] == pytest.approx(solved[i] / 100)
-            assert r.episode["pose_error"][i] == pytest.approx(e[i], rel=1e-5)
-            assert r.episode["effort"][i] == pytest.approx(effort[i] / length, rel=1e-5)
-        ended |= done
+    r = helpers.check_free_hand_episode_stats(make_env(4, params), J, "pose_err", 0.5, "pose_error")
     assert (r.episode["episode_length"] < 100).any()  # some ended early
     assert r.episode["solved_fraction"].max() > 0.0
 
 
 def test_done_envs_stay_frozen(make_env) -> None:
     params = dataclasses.replace(MYOSUITE, pose_threshold=0.01, far_threshold=0.02)
-    check_done_envs_stay_frozen(make_env(2, params))
+    helpers.check_done_envs_stay_frozen(make_env(2, params))
 
 
 def test_seeding_is_deterministic(make_env) -> None:
     # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
     params = dataclasses.replace(MYOSUITE, target_distance=0.5, init_distance=0.5)
-    check_seeding_beyond_the_contract(make_env, params, 4)
+    helpers.check_seeding_beyond_the_contract(make_env, params, 4)
 
 
 def test_set_params_applies_at_next_reset_only(make_env) -> None:
@@ -247,23 +196,20 @@ def test_set_params_applies_at_next_reset_only(make_env) -> None:
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:
-    r = check_instability_ends_only_that_episode(make_env)
+    r = helpers.check_instability_ends_only_that_episode(make_env)
     assert np.isfinite(r.episode["pose_error"]).all()  # the last finite error
 
 
 def test_recording_hooks(make_env) -> None:
     env = make_env(3, PAPER)
-    env.reset()
-    r = env.step(next(random_actions(3)))
-    rec = env.step_record()
+    r, rec = helpers.recorded_step(env)
     assert rec["qpos"].shape == (3, 23) and rec["ctrl"].shape == (3, 39)
     assert rec["qpos"] == pytest.approx(r.observation[:, J["hand_qpos"]], abs=1e-6)
     assert rec["muscle_act"] == pytest.approx(r.observation[:, J["act"]], abs=1e-6)
     assert rec["ctrl"][0] == pytest.approx(env.sim.datas[0].ctrl)
-    weights = np.array([1.0, 0.0, 1.0, 0.0, 1.0])  # the paper's pose, penalty, solved
+    weights = (1.0, 0.0, 1.0, 0.0, 1.0)  # the paper's pose, penalty, solved
     names = ("pose", "bonus", "penalty", "act_reg", "solved")
-    terms = np.stack([rec[f"reward/{t}"] for t in names], 1)
-    assert terms @ weights == pytest.approx(r.reward, abs=1e-5)
+    helpers.check_recorded_reward(rec, names, weights, r.reward)
     ep = env.episode_record()
     assert set(ep) == {"target_qpos", "start_qpos", "init_qpos"}
     assert ep["target_qpos"].shape == (3, 23) and np.array_equal(ep["target_qpos"], env.target)

@@ -7,17 +7,16 @@ from __future__ import annotations
 
 import dataclasses
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
-from curriculum_rl.build import build_curriculum, resolve_env_config
 from curriculum_rl.curriculum.criteria import AnyOf, Never
+from curriculum_rl.run_objects import build_curriculum, resolve_env_config
 from curriculum_rl_tasks.hand_pose import curricula
 from curriculum_rl_tasks.hand_pose.params import ASL_HIGH, ASL_LOW, MYOSUITE, PAPER
 from curriculum_rl_tasks.hand_pose.plugin import PLUGIN
 from tests.helpers import compose
-from tests.tasks.helpers import plugin_fixture
+from tests.tasks.helpers import gymnasium_step, plugin_fixture
 
 registered = plugin_fixture("hand_pose")
 
@@ -92,13 +91,7 @@ def test_gymnasium_ids(registered) -> None:
         ("curriculum_rl/HandPose-v0", "random"),
         ("curriculum_rl/HandPoseHalfRange-v0", "rest"),
     ):
-        env = gym.make(env_id)
-        obs, _ = env.reset(seed=0)
-        assert obs.shape == (108,) and env.action_space.shape == (39,)
-        assert env.unwrapped.batched._pending.start == start
-        obs, reward, terminated, truncated, info = env.step(np.zeros(39, np.float32))
-        assert np.isfinite(obs).all() and np.isfinite(reward)
-        env.close()
+        assert gymnasium_step(env_id, 108)._pending.start == start
 
 
 def test_hydra_configs(registered) -> None:

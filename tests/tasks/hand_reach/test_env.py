@@ -9,17 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import RecordableEnv, episode_keys
 from curriculum_rl.envs.mujoco_batch import muscle_ctrl
-from curriculum_rl_tasks import myohand
 from curriculum_rl_tasks.hand_reach.env import BOX_HIGH, BOX_LOW, OBS_LAYOUT
 from curriculum_rl_tasks.hand_reach.params import MYOSUITE
-from tests.tasks.helpers import (
-    check_instability_ends_only_that_episode,
-    check_muscle_state,
-    check_seeding_beyond_the_contract,
-    random_actions,
-)
+from curriculum_rl_tasks.myohand import hand_spec
+from tests.tasks import helpers
 
 from .conftest import J
 
@@ -32,21 +26,11 @@ def _tips(env, i: int) -> np.ndarray:  # noqa: ANN001
     """Env ``i``'s fingertips from an independent kinematics pass over a copy of its data."""
     m, d = env.sim.models[i], copy.copy(env.sim.datas[i])
     mujoco.mj_kinematics(m, d)
-    return np.concatenate([d.site_xpos[m.site(t).id] for t in myohand.TIP_SITES])
+    return np.concatenate([d.site_xpos[m.site(t).id] for t in hand_spec.TIP_SITES])
 
 
 def test_protocol(make_env) -> None:
-    # BatchedEnv membership, observation shape/dtype and reward shape: test_contract.py.
-    env = make_env(3)
-    assert isinstance(env, RecordableEnv)
-    assert (env.observation_size, env.action_size, env.max_episode_steps) == (115, 39, 100)
-    assert env.dt == pytest.approx(DT)
-    assert episode_keys(env) == (
-        "episode_return", "episode_length", "unstable", "solved_fraction", "reach_error", "effort"
-    )  # fmt: skip
-    env.reset()
-    result = env.step(np.zeros((3, 39)))
-    assert set(result.episode) == set(episode_keys(env))
+    helpers.check_protocol(make_env, 115, 100, DT, ("reach_error", "effort"))
 
 
 def _check_layout(env, obs: np.ndarray, i: int) -> None:  # noqa: ANN001
@@ -67,27 +51,17 @@ def test_observation_layout(make_env) -> None:
         ("reach_err", 61, 76), ("act", 76, 115),
     ]  # fmt: skip
     env = make_env(2, NO_FAR)
-    obs = env.reset()
-    _check_layout(env, obs, 0)
-    assert not obs[:, J["hand_qpos"]].any()  # the open hand, qpos0
-    assert obs[0, J["tip_pos"]] == pytest.approx(env.scene.tip0.ravel(), abs=1e-6)
-    actions = random_actions(2)
-    for _ in range(5):
-        obs = env.step(next(actions)).observation
-    for i in range(2):
-        _check_layout(env, obs, i)
+    first, obs = helpers.check_observation_rows(env, _check_layout, 5)
+    assert not first[:, J["hand_qpos"]].any()  # the open hand, qpos0
+    assert first[0, J["tip_pos"]] == pytest.approx(env.scene.tip0.ravel(), abs=1e-6)
     assert np.abs(obs[:, J["tip_pos"]] - env.scene.tip0.ravel()).max() > 1e-3  # fingers moved
 
 
 def test_proprio_variant(make_env) -> None:
-    env = make_env(2, NO_FAR, observation="proprio")
+    env, obs = helpers.proprio_observation(make_env, NO_FAR)
     layout = OBS_LAYOUT["proprio"]
     assert env.observation_size == 209 and layout["tip_pos"] == slice(140, 155)
-    env.reset()
-    actions = random_actions(2)
-    for _ in range(3):
-        obs = env.step(next(actions)).observation
-    check_muscle_state(env, obs, 0)
+    helpers.check_muscle_state(env, obs, 0)
     assert obs[0, layout["tip_pos"]] == pytest.approx(_tips(env, 0), abs=2e-6)
 
 
@@ -96,7 +70,7 @@ def test_stepping_is_plain_mj_step(make_env) -> None:
     env.reset()
     m = env.sim.models[0]
     ref = mujoco.MjData(m)
-    actions = random_actions(1)
+    actions = helpers.random_actions(1)
     for _ in range(20):
         a = next(actions)
         r = env.step(a)
@@ -138,18 +112,15 @@ def test_target_region_pulls_the_boxes_to_the_start_tips(make_env, region: float
 def test_reward_terms(make_env) -> None:
     params = dataclasses.replace(NO_FAR, target_region=0.2, weight_act_reg=0.5, weight_solved=2.0)
     env = make_env(4, params)
-    env.reset()
-    actions = random_actions(4)
     seen = set()
-    for _ in range(15):
-        r = env.step(0.3 * next(actions) - 0.5)
-        o = r.observation.astype(np.float64)
-        e = np.linalg.norm(o[:, J["reach_err"]], axis=1)
-        act = np.linalg.norm(o[:, J["act"]], axis=1) / 39
+    for _, r in helpers.steps_until_an_end(env, 15, lambda a: 0.3 * a - 0.5):
+        e = helpers.block_norms(r.observation, J, "reach_err")
+        act = helpers.block_norms(r.observation, J, "act") / 39
         bonus = (e < 0.125) + (e < 0.0625).astype(float)
         want = -e + 4.0 * bonus - 0.5 * act + 2.0 * (e < 0.0625)
         assert r.reward == pytest.approx(want, abs=1e-4)
         seen |= set(bonus.tolist())
+    assert not (r.terminated | r.truncated).any()  # every step of the 15 checked
     assert 2.0 in seen
 
 
@@ -174,7 +145,7 @@ def test_far_check_starts_at_step_two(make_env) -> None:
 def test_myosuite_far_threshold_spares_random_actions(make_env) -> None:
     env = make_env(4)
     env.reset()
-    actions = random_actions(4)
+    actions = helpers.random_actions(4)
     for _ in range(100):
         r = env.step(next(actions))
     assert r.truncated.all() and r.episode["episode_length"] == pytest.approx([100] * 4)
@@ -184,30 +155,14 @@ def test_solved_fraction_counts_the_full_horizon(make_env) -> None:
     params = dataclasses.replace(MYOSUITE, target_region=0.1, reach_threshold=0.05,
                                  far_threshold=0.12)  # fmt: skip
     env = make_env(4, params)
-    env.reset()
-    actions = random_actions(4)
-    solved, effort = np.zeros(4), np.zeros(4)
-    ended = np.zeros(4, dtype=bool)
-    while not ended.all():
-        r = env.step(next(actions))
-        o = r.observation.astype(np.float64)
-        running = ~ended
-        e = np.linalg.norm(o[:, J["reach_err"]], axis=1)
-        solved[running] += e[running] < 0.05
-        effort[running] += np.linalg.norm(o[running][:, J["act"]], axis=1) / 39
-        done = (r.terminated | r.truncated) & running
-        for i in np.flatnonzero(done):
-            length = r.episode["episode_length"][i]
-            assert r.episode["solved_fraction"][i] == pytest.approx(solved[i] / 100)
-            assert r.episode["reach_error"][i] == pytest.approx(e[i], rel=1e-5)
-            assert r.episode["effort"][i] == pytest.approx(effort[i] / length, rel=1e-5)
-        ended |= done
+    r = helpers.check_free_hand_episode_stats(env, J, "reach_err", 0.05, "reach_error")
     assert (r.episode["episode_length"] < 100).any() and r.episode["solved_fraction"].max() > 0
 
 
 def test_seeding_is_deterministic(make_env) -> None:
     # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
-    check_seeding_beyond_the_contract(make_env, dataclasses.replace(MYOSUITE, target_region=0.5), 4)
+    params = dataclasses.replace(MYOSUITE, target_region=0.5)
+    helpers.check_seeding_beyond_the_contract(make_env, params, 4)
 
 
 def test_set_params_applies_at_next_reset_only(make_env) -> None:
@@ -223,19 +178,16 @@ def test_set_params_applies_at_next_reset_only(make_env) -> None:
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:
-    check_instability_ends_only_that_episode(make_env)
+    helpers.check_instability_ends_only_that_episode(make_env)
 
 
 def test_recording_hooks(make_env) -> None:
     env = make_env(3)
-    env.reset()
-    r = env.step(next(random_actions(3)))
-    rec = env.step_record()
+    r, rec = helpers.recorded_step(env)
     assert rec["tip_pos"] == pytest.approx(r.observation[:, J["tip_pos"]], abs=1e-6)
     assert rec["qpos"].shape == (3, 23) and rec["ctrl"].shape == (3, 39)
     names = ("reach", "bonus", "penalty", "act_reg", "solved")
-    terms = np.stack([rec[f"reward/{t}"] for t in names], 1)
-    assert terms @ np.array([1.0, 4.0, 50.0, 0.0, 0.0]) == pytest.approx(r.reward, abs=1e-5)
+    helpers.check_recorded_reward(rec, names, (1.0, 4.0, 50.0, 0.0, 0.0), r.reward)
     ep = env.episode_record()
     assert ep["target_pos"].shape == (3, 15) and np.array_equal(ep["target_pos"], env.target)
 

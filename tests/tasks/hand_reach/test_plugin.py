@@ -5,17 +5,14 @@ The task contract runs in tests/tasks/test_contract.py (over every registered ta
 
 from __future__ import annotations
 
-import gymnasium as gym
-import numpy as np
-
-from curriculum_rl.build import build_curriculum, resolve_env_config
 from curriculum_rl.curriculum.criteria import AnyOf, Never
+from curriculum_rl.run_objects import build_curriculum, resolve_env_config
 from curriculum_rl_tasks.hand_reach import curricula
 from curriculum_rl_tasks.hand_reach.env import BOX_HIGH, BOX_LOW
 from curriculum_rl_tasks.hand_reach.params import MYOSUITE
 from curriculum_rl_tasks.hand_reach.plugin import PLUGIN
 from tests.helpers import compose
-from tests.tasks.helpers import plugin_fixture
+from tests.tasks.helpers import gymnasium_step, plugin_fixture
 
 registered = plugin_fixture("hand_reach")
 
@@ -57,13 +54,7 @@ def test_curriculum_knob_reaches_the_env_at_reset() -> None:
 
 
 def test_gymnasium_id(registered) -> None:
-    env = gym.make("curriculum_rl/HandReach-v0")
-    obs, _ = env.reset(seed=0)
-    assert obs.shape == (115,) and env.action_space.shape == (39,)
-    assert env.unwrapped.batched._pending == MYOSUITE
-    obs, reward, terminated, truncated, info = env.step(np.zeros(39, np.float32))
-    assert np.isfinite(obs).all() and np.isfinite(reward)
-    env.close()
+    assert gymnasium_step("curriculum_rl/HandReach-v0", 115)._pending == MYOSUITE
 
 
 def test_hydra_configs(registered) -> None:

@@ -9,19 +9,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import RecordableEnv, episode_keys
-from curriculum_rl_tasks import objects
-from curriculum_rl_tasks.pen import model as pm
+from curriculum_rl_tasks.myohand import clearance, object_scene, rotations
+from curriculum_rl_tasks.myohand.object_env import RSI_CLEARANCE
+from curriculum_rl_tasks.pen import scene as pm
 from curriculum_rl_tasks.pen.env import OBS_LAYOUT
 from curriculum_rl_tasks.pen.params import MYOSUITE, PAPER, REWARD_TERMS
-from tests.tasks.helpers import (
-    check_action_mappings,
-    check_done_envs_stay_frozen,
-    check_instability_ends_only_that_episode,
-    check_muscle_state,
-    check_seeding_beyond_the_contract,
-    random_actions,
-)
+from tests.tasks import helpers
 
 from .conftest import HOLD, NO_DROP, J
 
@@ -29,18 +22,8 @@ DT = 0.01
 
 
 def test_protocol(make_env) -> None:
-    # BatchedEnv membership, observation shape/dtype and reward shape: test_contract.py.
-    env = make_env(3)
-    assert isinstance(env, RecordableEnv)
-    assert (env.observation_size, env.action_size, env.max_episode_steps) == (83, 39, 100)
-    assert env.dt == pytest.approx(DT) and env.frame_skip == 5
-    assert episode_keys(env) == (
-        "episode_return", "episode_length", "unstable", "solved_fraction", "success", "effort",
-        "final_pos_dist", "final_rot_cos",
-    )  # fmt: skip
-    env.reset()
-    result = env.step(np.zeros((3, 39)))
-    assert set(result.episode) == set(episode_keys(env))
+    stats = ("success", "effort", "final_pos_dist", "final_rot_cos")
+    assert helpers.check_protocol(make_env, 83, 100, DT, stats).frame_skip == 5
 
 
 def test_observation_layout_is_myosuites() -> None:
@@ -75,22 +58,14 @@ def _check_layout(env, obs: np.ndarray, i: int) -> None:  # noqa: ANN001
 
 
 def test_observation_matches_the_simulator(make_env) -> None:
-    env = make_env(2, seed=1)
-    obs = env.reset()
-    for i in range(2):
-        _check_layout(env, obs, i)
-    actions = random_actions(2)
-    for _ in range(8):
-        obs = env.step(next(actions)).observation
-    for i in range(2):
-        _check_layout(env, obs, i)
+    _, obs = helpers.check_observation_rows(make_env(2, seed=1), _check_layout, 8)
     assert np.abs(obs[:, J["obj_vel_dt"]]).max() > 1e-5
 
 
 def test_reset_state(make_env) -> None:
     env = make_env(3)
     obs = env.reset()
-    assert obs[:, J["hand_qpos"]] == pytest.approx(np.tile(objects.start_qpos(), (3, 1)))
+    assert obs[:, J["hand_qpos"]] == pytest.approx(np.tile(object_scene.start_qpos(), (3, 1)))
     assert obs[:, J["obj_pos"]] == pytest.approx(np.tile(pm.LEGACY_PEN_POS, (3, 1)), abs=1e-7)
     start_axis = [np.sin(1.27), 0.0, np.cos(1.27)]
     assert obs[:, J["obj_rot"]] == pytest.approx(np.tile(start_axis, (3, 1)), abs=1e-6)
@@ -99,19 +74,15 @@ def test_reset_state(make_env) -> None:
 
 
 def test_proprio_variant(make_env) -> None:
-    env = make_env(2, observation="proprio")
+    env, obs = helpers.proprio_observation(make_env)
     assert env.observation_size == 177
     layout = OBS_LAYOUT["proprio"]
-    env.reset()
-    actions = random_actions(2)
-    for _ in range(3):
-        obs = env.step(next(actions)).observation
-    d = check_muscle_state(env, obs, 0)
+    d = helpers.check_muscle_state(env, obs, 0)
     assert obs[0, layout["obj_pos"]] == pytest.approx(d.xpos[env.scene.body], abs=1e-6)
 
 
 def test_action_mapping_is_baodings(make_env) -> None:
-    check_action_mappings(make_env, ("sigmoid",))
+    helpers.check_action_mappings(make_env, ("sigmoid",))
 
 
 @pytest.mark.parametrize("goal_rot", [(-1.0, 1.0), (-0.25, 0.5), (0.3, 0.3)])
@@ -124,7 +95,7 @@ def test_goal_sampling_ranges(make_env, goal_rot) -> None:  # noqa: ANN001
     assert (xy >= lo).all() and (xy <= hi).all() and not env.goal_euler[:, 2].any()
     if hi > lo:
         assert xy.max() - xy.min() > 0.8 * (hi - lo)
-    axis = objects.euler_to_mat(env.goal_euler)[:, :, 2]
+    axis = rotations.euler_to_mat(env.goal_euler)[:, :, 2]
     assert obs[:, J["obj_des_rot"]] == pytest.approx(axis, abs=1e-6)
     # (sin y, -sin x cos y, cos x cos y): the goal pen points up, tilted by x and y.
     x, y = xy[:, 0], xy[:, 1]
@@ -134,7 +105,9 @@ def test_goal_sampling_ranges(make_env, goal_rot) -> None:  # noqa: ANN001
     quat = np.stack([env.sim.datas[i].mocap_quat[0] for i in range(50)])
     assert np.abs(
         np.einsum(
-            "ij,ij->i", quat, [objects.mat_to_quat(r) for r in objects.euler_to_mat(env.goal_euler)]
+            "ij,ij->i",
+            quat,
+            [rotations.mat_to_quat(r) for r in rotations.euler_to_mat(env.goal_euler)],
         )
     ) == pytest.approx(np.ones(50))
 
@@ -156,23 +129,20 @@ def test_rsi_interpolates_between_goal_and_start(make_env) -> None:
     for i in range(16):
         m, d = env.sim.models[i], copy.copy(env.sim.datas[i])
         mujoco.mj_kinematics(m, d)
-        gap = objects.min_distance(m, d, env.scene.geoms, env.scene.hand_geoms, reach=0.01)
-        assert gap >= min(pm.RSI_CLEARANCE, env.scene.start_gap) - 1e-9
+        gap = clearance.min_distance(m, d, env.scene.geoms, env.scene.hand_geoms, reach=0.01)
+        assert gap >= min(RSI_CLEARANCE, env.scene.start_gap) - 1e-9
     env = make_env(16, dataclasses.replace(PAPER, rsi_probability=1.0), seed=3)
     env.reset()
     rot = env.scene.frame.pose(env.qpos[:, 23:29])[1]
-    goal = objects.euler_to_mat(env.goal_euler)
-    left = objects.rotation_angle(rot, goal)
-    whole = objects.rotation_angle(np.tile(env.scene.frame.rot, (16, 1, 1)), goal)
+    goal = rotations.euler_to_mat(env.goal_euler)
+    left = rotations.rotation_angle(rot, goal)
+    whole = rotations.rotation_angle(np.tile(env.scene.frame.rot, (16, 1, 1)), goal)
     assert left == pytest.approx(env.rsi_distance * whole, abs=1e-9)
 
 
 def test_reward_terms_and_weights(make_env) -> None:
     env = make_env(4, dataclasses.replace(MYOSUITE, weight_pos_align_diff=2.0, weight_solved=3.0))
-    prev = env.reset()
-    actions = random_actions(4)
-    for _ in range(10):
-        r = env.step(next(actions))
+    for prev, r in helpers.steps_until_an_end(env, 10):
         obs = r.observation
         d = np.linalg.norm(obs[:, J["obj_err_pos"]], axis=1)
         cos = np.einsum("ij,ij->i", obs[:, J["obj_rot"]], obs[:, J["obj_des_rot"]])
@@ -193,9 +163,6 @@ def test_reward_terms_and_weights(make_env) -> None:
         weights = np.array(env.params[0].weights)
         assert weights.tolist() == [1.0, 1.0, 2.0, 0.0, 0.0, 5.0, 5.0, 10.0, 3.0]
         assert r.reward == pytest.approx(env.terms @ weights, rel=1e-5, abs=1e-5)
-        if (r.terminated | r.truncated).any():
-            break
-        prev = obs
 
 
 def test_drop_terminates(make_env) -> None:
@@ -230,12 +197,15 @@ def test_hold_metrics(make_env) -> None:
 
 def test_done_envs_stay_frozen(make_env) -> None:
     # drop_threshold 1e-7: both pens drop at once.
-    check_done_envs_stay_frozen(make_env(2, dataclasses.replace(PAPER, drop_threshold=1e-7)))
+    helpers.check_done_envs_stay_frozen(
+        make_env(2, dataclasses.replace(PAPER, drop_threshold=1e-7))
+    )
 
 
 def test_seeding_is_deterministic(make_env) -> None:
     # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
-    check_seeding_beyond_the_contract(make_env, dataclasses.replace(PAPER, rsi_probability=0.5), 3)
+    params = dataclasses.replace(PAPER, rsi_probability=0.5)
+    helpers.check_seeding_beyond_the_contract(make_env, params, 3)
 
 
 def test_set_params_applies_at_next_reset_only(make_env) -> None:
@@ -259,29 +229,26 @@ def test_gimbal_lock_stays_regular(make_env) -> None:
     env = make_env(2, dataclasses.replace(NO_DROP, goal_rot=(0.0, 0.0)))
     env.reset()
     frame = env.scene.frame
-    lock = frame.rot @ objects.euler_to_mat(np.array([0.0, -np.pi / 2 + 1e-4, 0.0]))
+    lock = frame.rot @ rotations.euler_to_mat(np.array([0.0, -np.pi / 2 + 1e-4, 0.0]))
     for i in range(2):
         env.sim.datas[i].qpos[23:29] = frame.joints_for(frame.pos + [0, 0, 0.05], lock)
-    actions = random_actions(2, seed=4)
+    actions = helpers.random_actions(2, seed=4)
     for _ in range(30):
         r = env.step(next(actions))
         assert np.abs(env.qvel[:, 26:29]).max() < 1e3 and not r.episode["unstable"].any()
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:
-    check_instability_ends_only_that_episode(make_env, i=1, dof=3, value=np.inf)
+    helpers.check_instability_ends_only_that_episode(make_env, i=1, dof=3, value=np.inf)
 
 
 def test_recordable_env(make_env) -> None:
     env = make_env(3)
-    env.reset()
-    r = env.step(next(random_actions(3)))
-    rec = env.step_record()
+    r, rec = helpers.recorded_step(env)
     assert rec["qpos"] == pytest.approx(r.observation[:, J["hand_qpos"]], abs=1e-6)
     assert rec["object_axis"] == pytest.approx(r.observation[:, J["obj_rot"]], abs=1e-6)
     assert rec["object_pos"] == pytest.approx(r.observation[:, J["obj_pos"]], abs=1e-6)
-    terms = np.stack([rec[f"reward/{t}"] for t in REWARD_TERMS], 1)
-    assert terms @ np.array(PAPER.weights) == pytest.approx(r.reward, abs=1e-4)
+    helpers.check_recorded_reward(rec, REWARD_TERMS, PAPER.weights, r.reward, abs=1e-4)
     ep = env.episode_record()
     assert all(v.shape == (3,) for v in ep.values())
     assert {"goal_rot_0", "goal_rot_1", "goal_axis_2", "rsi", "rsi_distance"} <= set(ep)

@@ -4,7 +4,7 @@ With random muscle excitations the pen leaves the 7.5 cm ball around its start a
 steps. That number depends on everything physical -- hand placement and tilt, collision set,
 contact softness, the pen's geometry and start -- so pinning it (fixed seeds) catches physics
 changes. MyoSuite's ``myoHandPenTwirlRandom-v0`` gives 20.9 steps (mujoco 4.0.1); this env
-~2% fewer (the remaining hand differences, see curriculum_rl_tasks.myohand).
+~2% fewer (the remaining hand differences, see curriculum_rl_tasks.myohand.hand_spec).
 """
 
 from __future__ import annotations

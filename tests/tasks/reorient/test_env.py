@@ -10,9 +10,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from curriculum_rl.envs.batched import RecordableEnv, episode_keys
-from curriculum_rl_tasks import objects
-from curriculum_rl_tasks.reorient import model as rm
+from curriculum_rl_tasks.myohand import clearance, object_scene, rotations
+from curriculum_rl_tasks.myohand.object_env import RSI_CLEARANCE
+from curriculum_rl_tasks.reorient import scene as rm
 from curriculum_rl_tasks.reorient.env import OBS_LAYOUT
 from curriculum_rl_tasks.reorient.params import (
     MYOSUITE_P1,
@@ -20,14 +20,7 @@ from curriculum_rl_tasks.reorient.params import (
     PAPER,
     REWARD_TERMS,
 )
-from tests.tasks.helpers import (
-    check_action_mappings,
-    check_done_envs_stay_frozen,
-    check_instability_ends_only_that_episode,
-    check_muscle_state,
-    check_seeding_beyond_the_contract,
-    random_actions,
-)
+from tests.tasks import helpers
 
 from .conftest import HOLD, NO_DROP, J
 
@@ -35,19 +28,8 @@ DT = 0.01
 
 
 def test_protocol(make_env) -> None:
-    # BatchedEnv membership, observation shape/dtype and reward shape: test_contract.py.
-    env = make_env(3)
-    assert isinstance(env, RecordableEnv)
-    assert (env.observation_size, env.action_size, env.max_episode_steps) == (102, 39, 150)
-    assert env.dt == pytest.approx(DT) and env.frame_skip == 5
-    assert episode_keys(env) == (
-        "episode_return", "episode_length", "unstable", "solved_fraction", "success", "effort",
-        "final_pos_dist", "final_rot_dist",
-    )  # fmt: skip
-    env.reset()
-    result = env.step(np.zeros((3, 39)))
-    assert set(result.episode) == set(episode_keys(env))
-    assert result.reward.dtype == np.float32
+    stats = ("success", "effort", "final_pos_dist", "final_rot_dist")
+    assert helpers.check_protocol(make_env, 102, 150, DT, stats).frame_skip == 5
 
 
 def test_observation_layout_is_myosuites() -> None:
@@ -72,8 +54,8 @@ def _check_layout(env, obs: np.ndarray, i: int) -> None:  # noqa: ANN001
     assert o[J["goal_pos"]] == pytest.approx(d.site_xpos[goal], abs=1e-6)
     offset = np.array(rm.LEGACY_TARGET_POS) - rm.LEGACY_DIE_POS
     assert o[J["pos_err"]] == pytest.approx(d.site_xpos[goal] - d.site_xpos[die] - offset, abs=1e-6)
-    obj_rot = objects.mat_to_euler(d.site_xmat[die].reshape(3, 3))
-    goal_rot = objects.mat_to_euler(d.site_xmat[goal].reshape(3, 3))
+    obj_rot = rotations.mat_to_euler(d.site_xmat[die].reshape(3, 3))
+    goal_rot = rotations.mat_to_euler(d.site_xmat[goal].reshape(3, 3))
     assert o[J["obj_rot"]] == pytest.approx(obj_rot, abs=1e-5)
     assert o[J["goal_rot"]] == pytest.approx(goal_rot, abs=1e-5)
     assert o[J["rot_err"]] == pytest.approx(goal_rot - obj_rot, abs=1e-5)
@@ -81,22 +63,14 @@ def _check_layout(env, obs: np.ndarray, i: int) -> None:  # noqa: ANN001
 
 
 def test_observation_matches_the_simulator(make_env) -> None:
-    env = make_env(2, MYOSUITE_P1)
-    obs = env.reset()
-    for i in range(2):
-        _check_layout(env, obs, i)
-    actions = random_actions(2)
-    for _ in range(6):
-        obs = env.step(next(actions)).observation
-    for i in range(2):
-        _check_layout(env, obs, i)
+    _, obs = helpers.check_observation_rows(make_env(2, MYOSUITE_P1), _check_layout, 6)
     assert obs[:, J["act"]].min() > 0.0 and np.abs(obs[:, J["obj_rot"]]).max() > 1e-3
 
 
 def test_reset_state(make_env) -> None:
     env = make_env(3)
     obs = env.reset()
-    assert obs[:, J["hand_qpos"]] == pytest.approx(np.tile(objects.start_qpos()[:22], (3, 1)))
+    assert obs[:, J["hand_qpos"]] == pytest.approx(np.tile(object_scene.start_qpos()[:22], (3, 1)))
     assert obs[:, J["obj_pos"]] == pytest.approx(np.tile(rm.LEGACY_DIE_POS, (3, 1)), abs=1e-7)
     assert obs[:, J["obj_rot"]] == pytest.approx(np.zeros((3, 3)))
     for key in ("hand_qvel_dt", "act", "pos_err"):  # the reference task's goal is at the start
@@ -105,21 +79,17 @@ def test_reset_state(make_env) -> None:
 
 
 def test_proprio_variant(make_env) -> None:
-    env = make_env(2, observation="proprio")
+    env, obs = helpers.proprio_observation(make_env)
     assert env.observation_size == 174
     layout = OBS_LAYOUT["proprio"]
-    env.reset()
-    actions = random_actions(2)
-    for _ in range(3):
-        obs = env.step(next(actions)).observation
-    d = check_muscle_state(env, obs, 1)
+    d = helpers.check_muscle_state(env, obs, 1)
     assert obs[1, layout["obj_pos"]] == pytest.approx(
         d.site_xpos[env.sim.models[1].site("object_o").id], abs=1e-6
     )
 
 
 def test_action_mapping_is_baodings(make_env) -> None:
-    check_action_mappings(make_env)
+    helpers.check_action_mappings(make_env)
 
 
 @pytest.mark.parametrize("preset", [PAPER, MYOSUITE_P1, MYOSUITE_P2])
@@ -132,9 +102,11 @@ def test_goal_sampling_ranges(make_env, preset) -> None:  # noqa: ANN001
         raw = env.episode_record()
         angles.append(np.stack([raw[f"goal_rot_{k}"] for k in range(3)], 1))
         # The goal orientation is exactly the drawn angles' rotation; the obs shows its angles.
-        drawn = np.array([objects.mat_to_euler(objects.euler_to_mat(e)) for e in env.goal_euler])
+        drawn = np.array(
+            [rotations.mat_to_euler(rotations.euler_to_mat(e)) for e in env.goal_euler]
+        )
         assert env.goal_euler == pytest.approx(drawn)
-        assert objects.euler_to_mat(env.goal_euler) == pytest.approx(env.goal_mat)
+        assert rotations.euler_to_mat(env.goal_euler) == pytest.approx(env.goal_mat)
         assert obs[:, J["goal_rot"]] == pytest.approx(env.goal_euler, abs=1e-6)
     offset, angle = np.concatenate(offsets), np.concatenate(angles)
     lo, hi = preset.goal_pos
@@ -171,27 +143,23 @@ def test_rsi_interpolates_between_goal_and_start(make_env) -> None:
     for i in range(16):
         m, d = env.sim.models[i], copy.copy(env.sim.datas[i])
         mujoco.mj_kinematics(m, d)
-        gap = objects.min_distance(m, d, scene.geoms, scene.hand_geoms, reach=0.01)
-        assert gap >= min(rm.RSI_CLEARANCE, scene.start_gap) - 1e-9
+        gap = clearance.min_distance(m, d, scene.geoms, scene.hand_geoms, reach=0.01)
+        assert gap >= min(RSI_CLEARANCE, scene.start_gap) - 1e-9
     # In between: the remaining rotation is the drawn fraction of the whole one.
     env = make_env(16, dataclasses.replace(PAPER, rsi_probability=1.0), seed=3)
     env.reset()
     q = np.stack([env.sim.datas[i].qpos[23:29] for i in range(16)])
     rot = env.scene.frame.pose(q)[1]
-    left = objects.rotation_angle(rot, env.goal_mat)
-    whole = objects.rotation_angle(np.tile(np.eye(3), (16, 1, 1)), env.goal_mat)
+    left = rotations.rotation_angle(rot, env.goal_mat)
+    whole = rotations.rotation_angle(np.tile(np.eye(3), (16, 1, 1)), env.goal_mat)
     assert left == pytest.approx(env.rsi_distance * whole, abs=1e-9)
     assert 0.0 < env.rsi_distance.min() and env.rsi_distance.max() < 1.0
 
 
 def test_reward_terms_and_weights(make_env) -> None:
     env = make_env(4, dataclasses.replace(MYOSUITE_P1, weight_pos_dist_diff=3.0, weight_bonus=0.5))
-    prev = env.reset()
-    actions = random_actions(4)
-    for _ in range(8):
-        r = env.step(next(actions))
+    for prev, r in helpers.steps_until_an_end(env, 8):
         obs = r.observation
-        running = ~(r.terminated | r.truncated)
         pos = np.linalg.norm(obs[:, J["pos_err"]], axis=1)
         rot = np.linalg.norm(obs[:, J["rot_err"]], axis=1)
         prev_pos = np.linalg.norm(prev[:, J["pos_err"]], axis=1)
@@ -210,9 +178,6 @@ def test_reward_terms_and_weights(make_env) -> None:
         weights = np.array(env.params[0].weights)
         assert weights[:4].tolist() == [100.0, 1.0, 3.0, 0.0] and weights[6] == 0.5
         assert r.reward == pytest.approx(env.terms @ weights, rel=1e-5, abs=1e-5)
-        if not running.all():
-            break
-        prev = obs
 
 
 def test_drop_terminates(make_env) -> None:
@@ -251,7 +216,7 @@ def test_solved_fraction_counts_dropped_steps_unsolved(make_env) -> None:
     env = make_env(2, HOLD)
     env.reset()
     solved = np.zeros(2)
-    actions = random_actions(2, seed=3)
+    actions = helpers.random_actions(2, seed=3)
     for _ in range(150):
         running = ~env.done
         r = env.step(next(actions))
@@ -266,13 +231,15 @@ def test_solved_fraction_counts_dropped_steps_unsolved(make_env) -> None:
 
 def test_done_envs_stay_frozen(make_env) -> None:
     # drop_threshold 1e-6: both dice drop at once.
-    check_done_envs_stay_frozen(make_env(2, dataclasses.replace(PAPER, drop_threshold=1e-6)))
+    helpers.check_done_envs_stay_frozen(
+        make_env(2, dataclasses.replace(PAPER, drop_threshold=1e-6))
+    )
 
 
 def test_seeding_is_deterministic(make_env) -> None:
     # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
     params = dataclasses.replace(MYOSUITE_P2, rsi_probability=0.5)
-    check_seeding_beyond_the_contract(make_env, params, 3)
+    helpers.check_seeding_beyond_the_contract(make_env, params, 3)
 
 
 def test_set_params_applies_at_next_reset_only(make_env) -> None:
@@ -283,7 +250,7 @@ def test_set_params_applies_at_next_reset_only(make_env) -> None:
         NO_DROP, goal_rot=(1.0, 1.0), rsi_probability=1.0, rsi_distance=(0.0, 0.0)
     )
     env.set_params(wide)
-    actions = random_actions(2)
+    actions = helpers.random_actions(2)
     for _ in range(3):
         env.step(next(actions))
     assert env.goal_euler == pytest.approx(goals) and env.params[1] is NO_DROP
@@ -319,21 +286,18 @@ def test_die_randomisation_is_consistent(make_env) -> None:
 
 
 def test_instability_ends_only_that_episode(make_env) -> None:
-    check_instability_ends_only_that_episode(make_env)
+    helpers.check_instability_ends_only_that_episode(make_env)
 
 
 def test_recordable_env(make_env) -> None:
     env = make_env(3, MYOSUITE_P2)
-    env.reset()
-    r = env.step(next(random_actions(3)))
-    rec = env.step_record()
+    r, rec = helpers.recorded_step(env)
     assert rec["qpos"].shape == (3, 23) and rec["ctrl"].shape == (3, 39)
     assert rec["qpos"][:, :22] == pytest.approx(r.observation[:, J["hand_qpos"]], abs=1e-6)
     assert rec["muscle_act"] == pytest.approx(r.observation[:, J["act"]], abs=1e-6)
     assert rec["object_pos"] == pytest.approx(r.observation[:, J["obj_pos"]], abs=1e-6)
     assert rec["object_rot"] == pytest.approx(r.observation[:, J["obj_rot"]], abs=1e-5)
-    terms = np.stack([rec[f"reward/{t}"] for t in REWARD_TERMS], 1)
-    assert terms @ np.array(MYOSUITE_P2.weights) == pytest.approx(r.reward, abs=1e-4)
+    helpers.check_recorded_reward(rec, REWARD_TERMS, MYOSUITE_P2.weights, r.reward, abs=1e-4)
     ep = env.episode_record()
     assert all(v.shape == (3,) for v in ep.values())
     assert {"goal_rot_0", "goal_pos_2", "rsi_distance", "size_change", "friction_2"} <= set(ep)

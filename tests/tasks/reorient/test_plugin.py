@@ -8,16 +8,14 @@ from __future__ import annotations
 import math
 
 import gymnasium as gym
-import numpy as np
 import pytest
 
-from curriculum_rl.build import build_curriculum, resolve_env_config
-from curriculum_rl.curriculum.criteria import AnyOf, Never
+from curriculum_rl.run_objects import build_curriculum, resolve_env_config
 from curriculum_rl_tasks.reorient import GYM_IDS, curricula
 from curriculum_rl_tasks.reorient.params import MYOSUITE_P1, MYOSUITE_P2, PAPER
 from curriculum_rl_tasks.reorient.plugin import PLUGIN
 from tests.helpers import compose
-from tests.tasks.helpers import plugin_fixture
+from tests.tasks.helpers import gymnasium_step, plugin_fixture
 
 PI = math.pi
 
@@ -49,56 +47,10 @@ def test_paper_preset_is_the_lattice_task() -> None:
         PAPER.__class__(rsi_distance=(0.5, 1.5))
 
 
-def test_sds_holds_first_then_grows_the_rotation_range() -> None:
-    stages = curricula.sds()
-    assert [s.name for s in stages] == [
-        "01_hold", "02_speed_0.393_rp", "03_speed_0.785_rp", "04_speed_0.393", "05_final",
-    ]  # fmt: skip
-    hold, rp_small, rp_full, fixed_small, final = (s.params for s in stages)
-    # Hold: start on the goal (intermediate orientations within the final range).
-    assert hold.rsi_probability == 1.0 and hold.rsi_distance == (0.0, 0.0)
-    assert hold.goal_rot == pytest.approx((-PI / 4, PI / 4))
-    # Then RSI partway between goal and start, growing range; then from the default start.
-    assert rp_small.rsi_distance == (0.0, 1.0) and rp_small.goal_rot == pytest.approx(
-        (-PI / 8, PI / 8)
-    )
-    assert rp_full.rsi_probability == 1.0 and rp_full.goal_rot == pytest.approx((-PI / 4, PI / 4))
-    assert fixed_small.rsi_probability == 0.0 and fixed_small.goal_rot == pytest.approx(
-        (-PI / 8, PI / 8)
-    )
-    assert final == PAPER
-    assert all(isinstance(s.criterion, AnyOf) for s in stages[:-1])  # threshold or budget
-    assert isinstance(stages[-1].criterion, Never)
+def test_sds_takes_other_rotation_ranges() -> None:
+    # The shared SDS and range-only shapes: tests/tasks/test_object_curricula.py.
     wider = curricula.sds(rotation_ranges=[0.2, 0.4, 0.785], threshold=0.5)
     assert len(wider) == 1 + 3 + 2 + 1
-
-
-def test_range_only_and_none() -> None:
-    stages = curricula.range_only()
-    assert [s.params.goal_rot[1] for s in stages] == pytest.approx(
-        [PI / 16, PI / 8, 3 * PI / 16, PI / 4]
-    )
-    assert all(s.params.rsi_probability == 0.0 for s in stages)
-    assert stages[-1].params == PAPER
-    (stage,) = curricula.none()
-    assert stage.params == PAPER and isinstance(stage.criterion, Never)
-
-
-def test_curriculum_knob_reaches_the_env_at_reset() -> None:
-    cur = build_curriculum(PLUGIN, {"name": "default"})
-    hold, small = cur.stages[0].params, cur.stages[3].params
-    env = PLUGIN.make_env(8, hold, resolve_env_config(PLUGIN, {}), 0)
-    try:
-        obs = env.reset()
-        assert all(p is hold for p in env.params) and env.rsi.all()
-        rot_err = obs[:, 60:63]
-        assert np.abs(rot_err).max() < 1e-6  # the hold: the die starts on its goal
-        env.set_params(small)
-        env.reset(np.arange(8) < 4)
-        assert all(p is small for p in env.params[:4]) and all(p is hold for p in env.params[4:])
-        assert not env.rsi[:4].any() and np.abs(env.goal_euler[:4]).max() <= PI / 8
-    finally:
-        env.close()
 
 
 def test_env_config_overrides() -> None:
@@ -115,13 +67,7 @@ def test_gymnasium_ids(registered) -> None:
         ("curriculum_rl/Reorient-v0", PAPER),
         ("curriculum_rl/ReorientP2-v0", MYOSUITE_P2),
     ):
-        env = gym.make(env_id)
-        obs, _ = env.reset(seed=0)
-        assert obs.shape == (102,) and env.action_space.shape == (39,)
-        assert env.unwrapped.batched._pending == params
-        obs, reward, terminated, truncated, info = env.step(np.zeros(39, np.float32))
-        assert np.isfinite(obs).all() and np.isfinite(reward)
-        env.close()
+        assert gymnasium_step(env_id, 102)._pending == params
 
 
 def test_hydra_configs(registered) -> None:

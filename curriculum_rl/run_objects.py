@@ -1,0 +1,163 @@
+"""Config → run objects: a task's env config, stages, curriculum, variants and env factory.
+
+Everything here is validated before any work starts, with messages that name the offending key
+and the valid choices.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from curriculum_rl.config.errors import ConfigError
+from curriculum_rl.curriculum.curriculum import Curriculum
+from curriculum_rl.curriculum.generators import PromotionDefaults, stages_from_entries
+from curriculum_rl.curriculum.stage import Stage
+from curriculum_rl.envs.batched import BatchedEnv
+from curriculum_rl.registry import TaskPlugin
+
+
+def to_container(node: Any) -> Any:
+    """Plain Python data from an OmegaConf node (or pass plain data through)."""
+    if isinstance(node, DictConfig) or OmegaConf.is_config(node):
+        return OmegaConf.to_container(node, resolve=True)
+    return node
+
+
+def resolve_env_config(plugin: TaskPlugin, overrides: Mapping[str, Any] | None) -> Any:
+    """The task's env config dataclass with ``overrides`` (``task.env.*``) applied and checked."""
+    base = OmegaConf.structured(plugin.default_env_config())
+    try:
+        merged = OmegaConf.merge(base, to_container(overrides) or {})
+    except Exception as exc:  # omegaconf raises several types for bad keys/values
+        fields = [f.name for f in dataclasses.fields(plugin.env_config_type)]
+        raise ConfigError(
+            f"bad task.env override for task {plugin.name!r}: {exc}\ntask.env keys: {fields}"
+        ) from exc
+    try:
+        return OmegaConf.to_object(merged)
+    except ValueError as exc:  # the env config's own checks (__post_init__)
+        raise ConfigError(f"task {plugin.name!r}: {exc}") from exc
+
+
+def curriculum_name(plugin: TaskPlugin, name: str) -> str:
+    """Resolve ``default`` and check the curriculum exists for the task."""
+    resolved = plugin.default_curriculum if name == "default" else name
+    if resolved not in plugin.curricula:
+        raise ConfigError(
+            f"task {plugin.name!r} has no curriculum {name!r}; "
+            f"curriculum choices: {', '.join(plugin.curriculum_names)}"
+        )
+    return resolved
+
+
+def build_stages(plugin: TaskPlugin, curriculum_cfg: Any, env_config: Any = None) -> list[Stage]:
+    """The stage list from ``curriculum.stages`` (explicit) or the named generator.
+
+    ``env_config`` (the run's resolved ``task.env``; default: the task's defaults) matters to
+    tasks whose params depend on it (:attr:`TaskPlugin.default_params`).
+    """
+    cfg = to_container(curriculum_cfg) or {}
+    params = dict(cfg.get("params") or {})
+    base = plugin.base_params(env_config)
+    if cfg.get("stages"):
+        try:
+            promotion = params.pop("promotion", {})
+            defaults = PromotionDefaults(**{"metric": f"eval/{plugin.primary_metric}", **promotion})
+            return stages_from_entries(cfg["stages"], base, defaults)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"curriculum.stages of task {plugin.name!r}: {exc}") from exc
+    name = curriculum_name(plugin, cfg.get("name", "default"))
+    generator = plugin.curricula[name]
+    accepted = inspect.signature(generator).parameters
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in accepted.values())
+    if "base_params" in accepted:
+        if "base_params" in params:
+            raise ConfigError(
+                f"curriculum {name!r} of task {plugin.name!r}: base_params comes from the task's "
+                "env config, not from curriculum.params"
+            )
+        params["base_params"] = base
+    missing = [p for p in required_params(generator) if p not in params]
+    if missing:
+        raise ConfigError(
+            f"curriculum {name!r} of task {plugin.name!r} needs curriculum.params."
+            f"{', curriculum.params.'.join(missing)}"
+        )
+    unknown = [] if takes_any else sorted(set(params) - set(accepted))
+    if unknown:
+        raise ConfigError(
+            f"curriculum {name!r} of task {plugin.name!r} has no parameter(s) {unknown} "
+            f"(curriculum.params); it accepts: {sorted(set(accepted) - {'base_params'})}"
+        )
+    try:
+        stages = list(generator(**params))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"curriculum {name!r} of task {plugin.name!r}: {exc}") from exc
+    if not stages:
+        raise ConfigError(f"curriculum {name!r} of task {plugin.name!r} produced no stages")
+    return stages
+
+
+def required_params(generator: Any) -> list[str]:
+    """The parameters a stage generator has no default for (``base_params`` is the core's)."""
+    return [
+        p.name
+        for p in inspect.signature(generator).parameters.values()
+        if p.default is inspect.Parameter.empty
+        and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+        and p.name != "base_params"
+    ]
+
+
+def build_curriculum(plugin: TaskPlugin, curriculum_cfg: Any, env_config: Any = None) -> Curriculum:
+    """The curriculum object of a run (``env_config``: see :func:`build_stages`)."""
+    cfg = to_container(curriculum_cfg) or {}
+    after_last = cfg.get("after_last", "continue")
+    if after_last not in ("continue", "stop"):
+        raise ConfigError(f"curriculum.after_last={after_last!r}; choices: continue, stop")
+    stages = build_stages(plugin, cfg, env_config)
+    try:
+        return Curriculum(stages, after_last=after_last)
+    except ValueError as exc:
+        raise ConfigError(f"curriculum of task {plugin.name!r}: {exc}") from exc
+
+
+def resolve_variant(plugin: TaskPlugin, curriculum: Curriculum, on: str) -> tuple[str, Any]:
+    """Params to evaluate on: a task variant, a stage name/index, ``current`` or ``last``."""
+    if on in plugin.variants:
+        return on, plugin.variants[on]
+    if on == "current":
+        return curriculum.stage.name, curriculum.stage.params
+    if on == "last":
+        return curriculum.stages[-1].name, curriculum.stages[-1].params
+    names = [s.name for s in curriculum.stages]
+    if on in names:
+        return on, curriculum.stages[names.index(on)].params
+    if on.isdigit() and int(on) < len(names):
+        return names[int(on)], curriculum.stages[int(on)].params
+    raise ConfigError(
+        f"evaluate.on={on!r} is not a variant of task {plugin.name!r} "
+        f"({', '.join(plugin.variants) or 'none'}), a stage name, an index, 'current' or 'last'"
+    )
+
+
+@dataclass(frozen=True)
+class EnvFactory:
+    """Picklable ``(num_envs, seed) -> BatchedEnv`` for a task's env factory, params and config.
+
+    ``make_env`` is the plugin's module-level factory, pickled by reference, so worker processes
+    import only that task's module.
+    """
+
+    make_env: Callable[..., BatchedEnv]
+    params: Any
+    env_config: Any
+
+    def __call__(self, num_envs: int, seed: int) -> BatchedEnv:
+        return self.make_env(num_envs, self.params, self.env_config, seed)

@@ -1,0 +1,2 @@
+# Baoding curriculum 'sds' (curriculum_rl_tasks/baoding/curricula.py; parameters: curriculum.params.*).
+name: sds

@@ -1,0 +1,39 @@
+"""Pen-twirl curricula: SDS (the default), a rotation-range-only ablation, and none.
+
+The SDS words mean what :mod:`curriculum_rl_tasks.myohand.object_curricula` says for an object
+turned to a goal; here the "trajectory" is the rotation from the pen's default start (lying across
+the palm) to the goal orientation, so the hold starts the pen at goal orientations, i.e.
+intermediate orientations between lying and upright. The goal range ``goal_rot = (-v, v)`` (rad)
+applies to the x and y Euler angles. Target and physics randomisation: none (the pen task
+randomises neither; both knobs are identities, so stages that would use them are left out).
+
+``sds`` with its defaults: hold at goals within +-1 rad (the paper's range), then goals within
++-0.5 and +-1 from random phases, then +-0.5 from the default start, then the paper's task
+(+-1 from the default start). Each stage promotes when the mean of ``window`` evaluations of the
+solved fraction reaches ``threshold`` after ``min_frames``, or after ``max_frames``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from curriculum_rl_tasks.myohand import object_curricula
+from curriculum_rl_tasks.myohand.object_curricula import ObjectKnobs
+from curriculum_rl_tasks.pen.params import PAPER, PenParams
+
+# The rotation ranges (rad) the default SDS trains before the paper's +-1.
+SDS_RANGES = (0.5, 1.0)
+# The rotation ranges (rad) of the range-only ablation before the paper's task.
+RANGE_ONLY_RANGES = (0.25, 0.5, 0.75)
+
+
+@dataclasses.dataclass(frozen=True)
+class PenKnobs(ObjectKnobs):
+    """The pen task's meaning of the SDS words (see the module docstring): the attributes
+    of :class:`ObjectKnobs`, with the paper's Pen task as the final ``target``."""
+
+    target: PenParams = PAPER
+
+
+# The plugin's curricula (curriculum=sds|range_only|none).
+sds, range_only, none = object_curricula.task_curricula(PenKnobs, SDS_RANGES, RANGE_ONLY_RANGES)

@@ -1,2 +1,0 @@
-# Baoding curriculum 'sds' (tasks/baoding/curricula.py; parameters: curriculum.params.*).
-name: sds
