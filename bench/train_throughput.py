@@ -201,14 +201,14 @@ def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
     import curriculum_rl_tasks.baoding  # noqa: F401  (registers the gymnasium ids)
     from curriculum_rl.envs.gym_adapter import GymTaskEnv
     from curriculum_rl_tasks.baoding.curricula import sds
-    from curriculum_rl_tasks.baoding.env import make_env
+    from curriculum_rl_tasks.baoding.env import BaodingEnv
     from curriculum_rl_tasks.baoding.params import BaodingEnvConfig
 
     params = sds()[0].params
     config = BaodingEnvConfig(physics_threads=1)
 
     def one(i: int):
-        return lambda: GymTaskEnv(lambda n: make_env(n, params, config, 1000 + i))
+        return lambda: GymTaskEnv(lambda n: BaodingEnv(n, params, config, 1000 + i))
 
     s = SETTINGS[setting]
     venv = VecNormalize(DummyVecEnv([one(i) for i in range(s["envs"])]), gamma=0.99)
@@ -321,10 +321,11 @@ def measure_physics(num_envs: int, physics_threads: int, steps: int) -> None:
 
     from curriculum_rl.envs.mujoco_batch import ThreadPool
     from curriculum_rl_tasks.baoding.curricula import sds
-    from curriculum_rl_tasks.baoding.env import make_env
+    from curriculum_rl_tasks.baoding.env import BaodingEnv
     from curriculum_rl_tasks.baoding.params import BaodingEnvConfig
 
-    env = make_env(num_envs, sds()[0].params, BaodingEnvConfig(physics_threads=physics_threads), 0)
+    config = BaodingEnvConfig(physics_threads=physics_threads)
+    env = BaodingEnv(num_envs, sds()[0].params, config, 0)
     rng = np.random.default_rng(0)
     runner = EnvRunner(env, rng)
     runner.run(100)

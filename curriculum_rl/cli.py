@@ -24,7 +24,6 @@ from typing import Any
 
 from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.config.overrides import check_override_keys, open_subtrees
-from curriculum_rl.config.schema import register_configs
 from curriculum_rl.registry import BrokenPluginError, TaskNotFoundError, list_tasks, load_task
 
 # Errors that are the user's to fix: one line, no traceback, exit code 2.
@@ -362,7 +361,9 @@ def main(argv: list[str] | None = None) -> None:
 
     import hydra
 
-    register_configs()
+    from curriculum_rl.config.registration import register_configs
+
+    register_configs()  # the tasks' configs, before Hydra composes any
 
     @hydra.main(version_base=None, config_path="pkg://curriculum_rl.conf", config_name="config")
     def _entry(cfg: Any) -> Any:

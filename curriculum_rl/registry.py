@@ -7,17 +7,16 @@ A task package exposes one :class:`TaskPlugin` object and registers it in its
     my_task = "my_package.plugin:PLUGIN"
 
 :func:`list_tasks` reads the entry-point names without importing anything; :func:`load_task`
-imports exactly one plugin and fails loudly, naming the entry point, if it is broken.
+imports exactly one plugin and fails loudly, naming the entry point, if it is broken;
+:func:`load_installed` loads them all.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib.metadata import EntryPoint, entry_points
-from pathlib import Path
 from typing import Any
 
 from curriculum_rl.envs.batched import BatchedEnv
@@ -48,6 +47,18 @@ class MetricSpec:
     higher_is_better: bool = True
 
 
+def is_plain_data(value: Any) -> bool:
+    """Whether ``value`` is what a config holds as it is: ``None``, a bool, int, float or str,
+    or lists, tuples and str-keyed mappings of those."""
+    if value is None or isinstance(value, bool | int | float | str):
+        return True
+    if isinstance(value, list | tuple):
+        return all(is_plain_data(v) for v in value)
+    if isinstance(value, Mapping):
+        return all(isinstance(k, str) and is_plain_data(v) for k, v in value.items())
+    return False
+
+
 # A stage generator turns a few keyword parameters into the ordered stage list.
 StageGenerator = Callable[..., Sequence[Any]]
 
@@ -61,7 +72,9 @@ class TaskPlugin:
         description: one line shown by ``curriculum-rl --list-tasks``.
         params_type: dataclass of the knobs curricula turn (one instance per stage).
         env_config_type: dataclass of the run-wide env options (observation variant, ...).
-        make_env: ``make_env(num_envs, params, env_config, seed) -> BatchedEnv``.
+        env_type: the env class, called as ``env_type(num_envs, params, env_config, seed)``
+            (any callable with that signature that pickles by reference: env worker processes
+            receive it); :meth:`make_env` builds an env with it.
         metrics: the metrics the env reports per episode.
         primary_metric: the success metric (e.g. ``solved_fraction``) curricula promote on.
         curricula: curriculum name -> stage generator ``(**kwargs) -> list[Stage]``.
@@ -73,8 +86,10 @@ class TaskPlugin:
         recording_presets: named rollout recordings for ``curriculum-rl-analyze record --preset``:
             each a sequence of ``(variant, episodes)`` pairs recorded into one dataset (e.g.
             ``{"sv": (("SV_cw", 500), ("SV_ccw", 500))}``); see ``curriculum_rl.analysis.presets``.
-        config_dir: a directory with Hydra configs (``task/<name>.yaml``, ``curriculum/*.yaml``,
-            ``task_curriculum/<name>_<curriculum>.yaml``); ``None`` if the plugin has none.
+        run_config: the task's run settings, nested like the run config (``task.env``
+            defaults, ``algo``, ``collector``, ``eval``, ``checkpoint``, ``total_frames``, ...),
+            composed over the core's defaults when the task is chosen (``task=<name>``); plain
+            data only. ``task.name`` is the plugin's ``name``, not given here.
         env_config_default: the ``task.env`` defaults as an ``env_config_type`` instance, where
             they differ from the type's own (one env config type serving several tasks).
         default_params: ``default_params(env_config) -> params``, the first stage's base, for
@@ -86,7 +101,7 @@ class TaskPlugin:
     description: str
     params_type: type
     env_config_type: type
-    make_env: Callable[..., BatchedEnv]
+    env_type: Callable[..., BatchedEnv]
     metrics: tuple[MetricSpec, ...]
     primary_metric: str
     curricula: Mapping[str, StageGenerator]
@@ -94,7 +109,7 @@ class TaskPlugin:
     variants: Mapping[str, Any] = field(default_factory=dict)
     condition_names: tuple[str, ...] = ()
     render: Callable[..., Any] | None = None
-    config_dir: Path | None = None
+    run_config: Mapping[str, Any] = field(default_factory=dict)
     recording_presets: Mapping[str, Sequence[tuple[str, int]]] = field(default_factory=dict)
     env_config_default: Any = None
     default_params: Callable[[Any], Any] | None = None
@@ -121,6 +136,21 @@ class TaskPlugin:
                 f"task {self.name!r}: default_curriculum {self.default_curriculum!r} is not one "
                 f"of its curricula {sorted(self.curricula)}"
             )
+        if not isinstance(self.run_config, Mapping) or not is_plain_data(self.run_config):
+            raise TypeError(
+                f"task {self.name!r}: run_config must be a mapping of plain data (str keys; "
+                "None, bool, int, float, str, lists and mappings of them)"
+            )
+        task = self.run_config.get("task")
+        if isinstance(task, Mapping) and "name" in task:
+            raise ValueError(
+                f"task {self.name!r}: run_config sets task.name; it is the plugin's name"
+            )
+
+    def make_env(self, num_envs: int, params: Any, env_config: Any, seed: int) -> BatchedEnv:
+        """``num_envs`` envs of the task with ``params`` and ``env_config``, seeded with
+        ``seed``."""
+        return self.env_type(num_envs, params, env_config, seed)
 
     def default_env_config(self) -> Any:
         """The ``task.env`` defaults (an ``env_config_type`` instance)."""
@@ -155,30 +185,6 @@ def list_tasks() -> list[str]:
     return sorted(_entry_points())
 
 
-def task_config_dirs() -> list[Path]:
-    """Config directories of all installed plugins, found without importing plugin code.
-
-    By convention a plugin keeps its Hydra configs in ``conf/`` beside the module that holds the
-    plugin object. Only top-level packages are located, with ``importlib.util.find_spec``, which
-    does not execute them.
-    """
-    dirs: list[Path] = []
-    for ep in _entry_points().values():
-        parts = ep.module.split(".")
-        spec = importlib.util.find_spec(parts[0])
-        if spec is None:
-            continue
-        roots = list(spec.submodule_search_locations or [])
-        if not roots and spec.origin:
-            roots = [str(Path(spec.origin).parent)]
-        for root in roots:
-            module_dir = Path(root, *parts[1:-1]) if len(parts) > 1 else Path(root)
-            candidate = module_dir / "conf"
-            if candidate.is_dir() and candidate not in dirs:
-                dirs.append(candidate)
-    return dirs
-
-
 def load_task(name: str) -> TaskPlugin:
     """Import and return the plugin registered as ``name``.
 
@@ -190,7 +196,21 @@ def load_task(name: str) -> TaskPlugin:
     if name not in eps:
         available = ", ".join(sorted(eps)) or "(none installed)"
         raise TaskNotFoundError(f"unknown task {name!r}; installed tasks: {available}")
-    ep = eps[name]
+    return _load(name, eps[name])
+
+
+def load_installed() -> dict[str, TaskPlugin | BrokenPluginError]:
+    """Every installed task by name: its plugin, or the error that loading it raised."""
+    out: dict[str, TaskPlugin | BrokenPluginError] = {}
+    for name, ep in sorted(_entry_points().items()):
+        try:
+            out[name] = _load(name, ep)
+        except BrokenPluginError as exc:
+            out[name] = exc
+    return out
+
+
+def _load(name: str, ep: EntryPoint) -> TaskPlugin:
     try:
         plugin = ep.load()
     except Exception as exc:  # any import-time failure of third-party code

@@ -19,7 +19,7 @@ from curriculum_rl.curriculum.curriculum import Curriculum
 from curriculum_rl.curriculum.generators import PromotionDefaults, stages_from_entries
 from curriculum_rl.curriculum.stage import Stage
 from curriculum_rl.envs.batched import BatchedEnv
-from curriculum_rl.registry import TaskPlugin
+from curriculum_rl.registry import TaskPlugin, is_plain_data
 
 
 def to_container(node: Any) -> Any:
@@ -115,6 +115,31 @@ def required_params(generator: Any) -> list[str]:
     ]
 
 
+def generator_defaults(generator: Any) -> dict[str, Any]:
+    """The defaults of a stage generator's parameters that a config can hold (plain data; tuples
+    become lists), by name: the ``curriculum.params`` a run of that curriculum composes with.
+    ``base_params`` (the core's) and defaults of other kinds (left to the signature) are not
+    among them."""
+    return {
+        p.name: config_value(p.default)
+        for p in inspect.signature(generator).parameters.values()
+        if p.default is not inspect.Parameter.empty
+        and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+        and p.name != "base_params"
+        and is_plain_data(p.default)
+    }
+
+
+def config_value(value: Any) -> Any:
+    """Plain data (:func:`~curriculum_rl.registry.is_plain_data`) as a config holds it: tuples
+    as lists, mappings as dicts."""
+    if isinstance(value, list | tuple):
+        return [config_value(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: config_value(v) for k, v in value.items()}
+    return value
+
+
 def build_curriculum(plugin: TaskPlugin, curriculum_cfg: Any, env_config: Any = None) -> Curriculum:
     """The curriculum object of a run (``env_config``: see :func:`build_stages`)."""
     cfg = to_container(curriculum_cfg) or {}
@@ -149,15 +174,16 @@ def resolve_variant(plugin: TaskPlugin, curriculum: Curriculum, on: str) -> tupl
 
 @dataclass(frozen=True)
 class EnvFactory:
-    """Picklable ``(num_envs, seed) -> BatchedEnv`` for a task's env factory, params and config.
+    """Picklable ``(num_envs, seed) -> BatchedEnv`` for a task's env type, params and config.
 
-    ``make_env`` is the plugin's module-level factory, pickled by reference, so worker processes
-    import only that task's module.
+    ``env_type`` is the plugin's :attr:`~curriculum_rl.registry.TaskPlugin.env_type` (its env
+    class), pickled by reference, so worker processes import only that task's module (not the
+    plugin object, whose other fields need not pickle).
     """
 
-    make_env: Callable[..., BatchedEnv]
+    env_type: Callable[..., BatchedEnv]
     params: Any
     env_config: Any
 
     def __call__(self, num_envs: int, seed: int) -> BatchedEnv:
-        return self.make_env(num_envs, self.params, self.env_config, seed)
+        return self.env_type(num_envs, self.params, self.env_config, seed)

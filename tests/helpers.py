@@ -30,7 +30,7 @@ def compose(overrides: list[str]) -> DictConfig:
     from hydra import initialize_config_module
 
     from curriculum_rl.config.overrides import open_subtrees
-    from curriculum_rl.config.schema import register_configs
+    from curriculum_rl.config.registration import register_configs
 
     register_configs()
     with initialize_config_module("curriculum_rl.conf", version_base=None):

@@ -34,7 +34,7 @@ def compose_run_config(overrides: list[str]) -> Any:
     from hydra.core.global_hydra import GlobalHydra
 
     from curriculum_rl.config.overrides import open_subtrees
-    from curriculum_rl.config.schema import register_configs
+    from curriculum_rl.config.registration import register_configs
 
     register_configs()
     own = [o for o in overrides if not o.lstrip("+~").startswith("hydra")]

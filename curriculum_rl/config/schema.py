@@ -1,4 +1,5 @@
-"""Typed configuration schemas (registered in Hydra's ConfigStore by :func:`register_configs`).
+"""Typed configuration schemas (stored in Hydra's ConfigStore as ``config_schema`` by
+:func:`curriculum_rl.config.registration.register_configs`).
 
 Defaults follow the reference run's first curriculum step (the paper's Table 2, first column,
 with the values that actually took effect in its code: learning rate 2.55673e-5, value-loss
@@ -213,19 +214,3 @@ class Config:
     device: str = "cpu"
     # Options of mode=eval.
     evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
-
-
-def register_configs() -> None:
-    """Register the schema and the task plugins' config directories with Hydra (idempotent).
-
-    The search-path plugin is registered by hand rather than discovered through the
-    ``hydra_plugins`` namespace package, which editable installs hide from Hydra's scan.
-    """
-    from hydra.core.config_store import ConfigStore
-    from hydra.core.plugins import Plugins
-
-    from curriculum_rl.config.searchpath import TaskConfigSearchPath
-
-    ConfigStore.instance().store(name="config_schema", node=Config)
-    # Plugins are keyed by class name, so registering again replaces rather than duplicates.
-    Plugins.instance().register(TaskConfigSearchPath)

@@ -385,10 +385,3 @@ class GymBatchedEnv:
     def close(self) -> None:
         """Close every copy (and their processes, for ``async``)."""
         self.vector.close()
-
-
-def make_env(
-    num_envs: int, params: GymParams | None, env_config: GymEnvConfig, seed: int
-) -> GymBatchedEnv:
-    """The gymnasium tasks' env factory (``TaskPlugin.make_env``)."""
-    return GymBatchedEnv(num_envs, params, env_config, seed)

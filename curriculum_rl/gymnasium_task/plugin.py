@@ -11,7 +11,6 @@ A package that wants its own task name, curricula and defaults builds its plugin
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 from curriculum_rl.curriculum.generators import (
@@ -21,7 +20,7 @@ from curriculum_rl.curriculum.generators import (
 )
 from curriculum_rl.curriculum.stage import Stage, replace_params
 from curriculum_rl.gymnasium_task.config import GymEnvConfig, check_config
-from curriculum_rl.gymnasium_task.env import make_env
+from curriculum_rl.gymnasium_task.env import GymBatchedEnv
 from curriculum_rl.gymnasium_task.params import GymParams, default_params
 from curriculum_rl.registry import MetricSpec, StageGenerator, TaskPlugin
 
@@ -85,7 +84,7 @@ def gym_task(
     default_curriculum: str = "none",
     metric_descriptions: Mapping[str, str] | None = None,
     variants: Mapping[str, Any] | None = None,
-    config_dir: Path | None = None,
+    run_config: Mapping[str, Any] | None = None,
 ) -> TaskPlugin:
     """A task plugin over a gymnasium env.
 
@@ -99,7 +98,8 @@ def gym_task(
         metric_descriptions: one line per metric name, for the help pages.
         variants: named knob values to evaluate on (``evaluate.on=<variant>``), as mappings
             ``{knob: value}``, turned into params of ``env_config``'s knobs.
-        config_dir: the plugin's Hydra configs (``task/<name>.yaml``, ``curriculum/*.yaml``).
+        run_config: the task's run settings (``algo``, ``collector``, ``eval``, ...; see
+            :attr:`~curriculum_rl.registry.TaskPlugin.run_config`); default: the core's.
     """
     config = env_config or GymEnvConfig()
     check_config(config)
@@ -110,7 +110,7 @@ def gym_task(
         description=description,
         params_type=GymParams,
         env_config_type=GymEnvConfig,
-        make_env=make_env,
+        env_type=GymBatchedEnv,
         metrics=(
             MetricSpec(
                 "success", descriptions.get("success", "the task's success (task.env.success)")
@@ -121,15 +121,40 @@ def gym_task(
         curricula={"none": none, "schedule": schedule, **dict(curricula or {})},
         default_curriculum=default_curriculum,
         variants={k: replace_params(base, v) for k, v in (variants or {}).items()},
-        config_dir=config_dir,
+        run_config=dict(run_config or {}),
         env_config_default=config,
         default_params=lambda env_config: default_params(env_config.knobs),
     )
 
 
+# Generic continuous-control PPO settings, not the Baoding reference's: small networks, a larger
+# learning rate and minibatches.
+RUN_CONFIG = {
+    "algo": {
+        "lr": 3.0e-4,
+        "gamma": 0.99,
+        "gae_lambda": 0.95,
+        "clip_epsilon": 0.2,
+        "entropy_coeff": 0.0,
+        "critic_coeff": 0.5,
+        "max_grad_norm": 0.5,
+        "epochs": 10,
+        "steps_per_env": 128,
+        "minibatch_size": 512,
+        "sequence_length": 32,
+        "lstm_hidden": 64,
+        "mlp_hidden": [64, 64],
+        "log_std_init": -0.5,
+    },
+    "collector": {"num_envs": 16, "rollout_length": 128},
+    "eval": {"every_frames": 20_480, "episodes": 16, "num_envs": 16, "final_task": True},
+    "checkpoint": {"every_frames": 204_800},
+    "total_frames": 2_000_000,
+}
+
 PLUGIN = gym_task(
     name="gym",
     description="any registered gymnasium env (task.env.id) with curriculum knobs "
     "(task.env.knobs: constructor keywords, reset options or attributes)",
-    config_dir=Path(__file__).parent / "conf",
+    run_config=RUN_CONFIG,
 )

@@ -117,7 +117,7 @@ class Trainer:
         _seed(int(cfg.seed))
         # 1. env factory (a probe env tells the networks' sizes)
         self.env_factory = EnvFactory(
-            self.plugin.make_env, self.curriculum.stage.params, self.env_config
+            self.plugin.env_type, self.curriculum.stage.params, self.env_config
         )
         probe = self.env_factory(1, 0)
         obs_dim, act_dim = probe.observation_size, probe.action_size

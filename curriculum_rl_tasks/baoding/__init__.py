@@ -6,7 +6,7 @@ gymnasium ids ``curriculum_rl/BaodingP1-v0`` and ``curriculum_rl/BaodingP2-v0``.
 * :mod:`.params` -- :class:`BaodingParams` (curriculum knobs), :class:`BaodingEnvConfig`
   (run-wide options), the Table 1 presets :data:`PHASE_1` / :data:`PHASE_2`;
 * :mod:`.scene` -- the MuJoCo scene and consistent per-env ball randomisation;
-* :mod:`.env` -- :class:`BaodingEnv` and the factory :func:`make_env`.
+* :mod:`.env` -- :class:`BaodingEnv`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ _EXPORTS = {
     "PHASE_2": "params",
     "CONDITION_NAMES": "params",
     "BaodingEnv": "env",
-    "make_env": "env",
     "OBS_LAYOUT": "env",
 }
 

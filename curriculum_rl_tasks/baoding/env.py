@@ -391,10 +391,3 @@ def _two_rows(state: np.ndarray, starts: tuple[int, int] | list[int]) -> np.ndar
     strides = (state.strides[0], (second - first) * state.itemsize, state.itemsize)
     view = state[:, first:]
     return np.lib.stride_tricks.as_strided(view, (len(state), 2, 3), strides, writeable=False)
-
-
-def make_env(
-    num_envs: int, params: BaodingParams, env_config: BaodingEnvConfig, seed: int
-) -> BaodingEnv:
-    """The plugin's env factory: ``num_envs`` Baoding simulators seeded with ``seed``."""
-    return BaodingEnv(num_envs, params, env_config, seed)

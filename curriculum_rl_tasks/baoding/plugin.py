@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 from curriculum_rl import MetricSpec, TaskPlugin
 from curriculum_rl_tasks.baoding import curricula
-from curriculum_rl_tasks.baoding.env import make_env
+from curriculum_rl_tasks.baoding.env import BaodingEnv
 from curriculum_rl_tasks.baoding.params import (
     CONDITION_NAMES,
     PHASE_1,
@@ -16,6 +15,7 @@ from curriculum_rl_tasks.baoding.params import (
     BaodingParams,
 )
 from curriculum_rl_tasks.baoding.render import render
+from curriculum_rl_tasks.myohand.hand_env import hand_run_config
 
 # Baoding-SV (small variations), the analysis datasets' and the reference CSI's setting:
 # Phase I physics with ball size U(0.020, 0.022) m and mass U(0.14, 0.16) kg, one direction.
@@ -34,7 +34,7 @@ PLUGIN = TaskPlugin(
     description="two Baoding balls rotated in the MyoHand's palm (MyoChallenge 2022, 39 muscles)",
     params_type=BaodingParams,
     env_config_type=BaodingEnvConfig,
-    make_env=make_env,
+    env_type=BaodingEnv,
     metrics=(
         MetricSpec(
             "solved_fraction", "fraction of the 200 steps with both balls on target (Eq. 1)"
@@ -52,5 +52,6 @@ PLUGIN = TaskPlugin(
     variants=VARIANTS,
     condition_names=CONDITION_NAMES,
     render=render,
-    config_dir=Path(__file__).parent / "conf",
+    # The reference's PPO settings; evaluation every 100k frames on 20 episodes feeds promotion.
+    run_config=hand_run_config(total_frames=300_000_000),
 )

@@ -7,7 +7,7 @@ gymnasium ids ``curriculum_rl/HandPose-v0`` (MyoSuite's task) and
 * :mod:`.params` -- :class:`HandPoseParams` (curriculum knobs), :class:`HandPoseEnvConfig`
   (run-wide options), the presets :data:`MYOSUITE` and :data:`PAPER`;
 * :mod:`.scene` -- the MuJoCo scene;
-* :mod:`.env` -- :class:`HandPoseEnv` and the factory :func:`make_env`.
+* :mod:`.env` -- :class:`HandPoseEnv`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ _EXPORTS = {
     "MYOSUITE": "params",
     "PAPER": "params",
     "HandPoseEnv": "env",
-    "make_env": "env",
     "OBS_LAYOUT": "env",
 }
 

@@ -117,10 +117,3 @@ OBS_SIZE = {name: layout["act"].stop for name, layout in OBS_LAYOUT.items()}
 
 # Named parameter presets, for the plugin's variants and the gymnasium ids.
 PRESETS = {"myosuite": MYOSUITE, "paper": PAPER}
-
-
-def make_env(
-    num_envs: int, params: HandPoseParams, env_config: HandPoseEnvConfig, seed: int
-) -> HandPoseEnv:
-    """The plugin's env factory: ``num_envs`` hand-pose simulators seeded with ``seed``."""
-    return HandPoseEnv(num_envs, params, env_config, seed)

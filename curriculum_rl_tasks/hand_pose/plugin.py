@@ -2,20 +2,19 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from curriculum_rl import MetricSpec, TaskPlugin
 from curriculum_rl_tasks.hand_pose import curricula
-from curriculum_rl_tasks.hand_pose.env import PRESETS, make_env
+from curriculum_rl_tasks.hand_pose.env import PRESETS, HandPoseEnv
 from curriculum_rl_tasks.hand_pose.params import HandPoseEnvConfig, HandPoseParams
 from curriculum_rl_tasks.hand_pose.render import render
+from curriculum_rl_tasks.myohand.hand_env import hand_run_config
 
 PLUGIN = TaskPlugin(
     name="hand_pose",
     description="reach random target poses of the MyoHand's 23 joints (MyoSuite HandPoseRandom)",
     params_type=HandPoseParams,
     env_config_type=HandPoseEnvConfig,
-    make_env=make_env,
+    env_type=HandPoseEnv,
     metrics=(
         MetricSpec("solved_fraction", "fraction of the 100 steps with pose error below threshold"),
         MetricSpec("pose_error", "||target - qpos|| (23 joints, rad) after the last step", False),
@@ -30,7 +29,8 @@ PLUGIN = TaskPlugin(
     default_curriculum="target_distance",
     variants=dict(PRESETS),
     render=render,
-    config_dir=Path(__file__).parent / "conf",
+    # The reference's PPO settings; it trained the control task for 20M frames.
+    run_config=hand_run_config(total_frames=20_000_000),
     # The paper's "Control" dataset: 1,000 episodes of the control (half-range) task.
     recording_presets={"control": (("paper", 1000),)},
 )

@@ -6,7 +6,7 @@ gymnasium id ``curriculum_rl/HandReach-v0``. The pieces live in
 * :mod:`.params` -- :class:`HandReachParams` (curriculum knobs), :class:`HandReachEnvConfig`
   (run-wide options), the preset :data:`MYOSUITE`, the target boxes;
 * :mod:`.scene` -- the MuJoCo scene (shared with the hand-pose task);
-* :mod:`.env` -- :class:`HandReachEnv` and the factory :func:`make_env`.
+* :mod:`.env` -- :class:`HandReachEnv`.
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ _EXPORTS = {
     "MYOSUITE": "params",
     "TARGET_BOXES": "params",
     "HandReachEnv": "env",
-    "make_env": "env",
     "OBS_LAYOUT": "env",
 }
 

@@ -105,10 +105,3 @@ OBS_SIZE = {name: layout["act"].stop for name, layout in OBS_LAYOUT.items()}
 
 # Named parameter presets, for the plugin's variants and the gymnasium ids.
 PRESETS = {"myosuite": MYOSUITE}
-
-
-def make_env(
-    num_envs: int, params: HandReachParams, env_config: HandReachEnvConfig, seed: int
-) -> HandReachEnv:
-    """The plugin's env factory: ``num_envs`` hand-reach simulators seeded with ``seed``."""
-    return HandReachEnv(num_envs, params, env_config, seed)

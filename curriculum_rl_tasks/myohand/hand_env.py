@@ -160,6 +160,21 @@ class HandEnvConfig:
         )
 
 
+def hand_run_config(total_frames: int) -> dict[str, Any]:
+    """The run settings of a MyoHand task (its plugin's ``run_config``): the reference's PPO
+    settings (the core's ``algo``/``collector`` defaults, Table 2's first column), two physics
+    threads, an evaluation every 100k frames on 20 episodes (it feeds promotion) with the final
+    task evaluated too, a checkpoint every 500k frames, ``total_frames`` in all."""
+    return {
+        "task": {
+            "env": {"observation": "joints", "action_mapping": "sigmoid", "physics_threads": 2}
+        },
+        "eval": {"every_frames": 100_000, "episodes": 20, "num_envs": 10, "final_task": True},
+        "checkpoint": {"every_frames": 500_000},
+        "total_frames": total_frames,
+    }
+
+
 class HandTaskEnv:
     """``num_envs`` MyoHand simulators stepped together (see the module docstring).
 

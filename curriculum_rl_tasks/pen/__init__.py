@@ -8,7 +8,7 @@ gymnasium ids ``curriculum_rl/Pen-v0`` (the paper's task) and ``curriculum_rl/Pe
 * :mod:`.params` -- :class:`PenParams` (curriculum knobs), :class:`PenEnvConfig` (run-wide
   options), the presets :data:`PAPER` and :data:`MYOSUITE`;
 * :mod:`.scene` -- the MuJoCo scene;
-* :mod:`.env` -- :class:`PenEnv` and the factory :func:`make_env`.
+* :mod:`.env` -- :class:`PenEnv`.
 """
 
 from __future__ import annotations
@@ -29,7 +29,6 @@ _EXPORTS = {
     "PAPER": "params",
     "MYOSUITE": "params",
     "PenEnv": "env",
-    "make_env": "env",
     "OBS_LAYOUT": "env",
 }
 

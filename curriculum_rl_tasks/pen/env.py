@@ -174,8 +174,3 @@ class PenEnv(ObjectTaskEnv):
 
     def _episode_metrics(self) -> dict[str, np.ndarray]:
         return {"final_pos_dist": self.pos_dist.copy(), "final_rot_cos": self.rot_cos.copy()}
-
-
-def make_env(num_envs: int, params: PenParams, env_config: PenEnvConfig, seed: int) -> PenEnv:
-    """The plugin's env factory: ``num_envs`` pen simulators seeded with ``seed``."""
-    return PenEnv(num_envs, params, env_config, seed)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from curriculum_rl import MetricSpec, TaskPlugin
+from curriculum_rl_tasks.myohand.hand_env import hand_run_config
 from curriculum_rl_tasks.pen import curricula
-from curriculum_rl_tasks.pen.env import make_env
+from curriculum_rl_tasks.pen.env import PenEnv
 from curriculum_rl_tasks.pen.params import MYOSUITE, PAPER, PenEnvConfig, PenParams
 from curriculum_rl_tasks.pen.render import render
 
@@ -20,7 +19,7 @@ PLUGIN = TaskPlugin(
     description="twirl a pen in the MyoHand to a goal orientation without dropping it (39 muscles)",
     params_type=PenParams,
     env_config_type=PenEnvConfig,
-    make_env=make_env,
+    env_type=PenEnv,
     metrics=(
         MetricSpec(
             "solved_fraction",
@@ -44,7 +43,8 @@ PLUGIN = TaskPlugin(
     default_curriculum="sds",
     variants=VARIANTS,
     render=render,
-    config_dir=Path(__file__).parent / "conf",
+    # The project's PPO settings (the core's defaults); episodes are 100 steps (1 s at 100 Hz).
+    run_config=hand_run_config(total_frames=20_000_000),
     # The paper's pen.h5: 1,000 episodes of its task (Figures 5 and S5).
     recording_presets={"pen": (("paper", 1000),)},
 )

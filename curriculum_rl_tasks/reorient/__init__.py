@@ -7,7 +7,7 @@ and ``curriculum_rl/ReorientP2-v0`` (MyoSuite's challenge phases). The pieces li
 * :mod:`.params` -- :class:`ReorientParams` (curriculum knobs), :class:`ReorientEnvConfig`
   (run-wide options), the presets :data:`PAPER`, :data:`MYOSUITE_P1`, :data:`MYOSUITE_P2`;
 * :mod:`.scene` -- the MuJoCo scene and consistent per-env die randomisation;
-* :mod:`.env` -- :class:`ReorientEnv` and the factory :func:`make_env`.
+* :mod:`.env` -- :class:`ReorientEnv`.
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ _EXPORTS = {
     "MYOSUITE_P1": "params",
     "MYOSUITE_P2": "params",
     "ReorientEnv": "env",
-    "make_env": "env",
     "OBS_LAYOUT": "env",
 }
 

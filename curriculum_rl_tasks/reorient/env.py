@@ -208,10 +208,3 @@ class ReorientEnv(ObjectTaskEnv):
 
     def _episode_metrics(self) -> dict[str, np.ndarray]:
         return {"final_pos_dist": self.pos_dist.copy(), "final_rot_dist": self.rot_dist.copy()}
-
-
-def make_env(
-    num_envs: int, params: ReorientParams, env_config: ReorientEnvConfig, seed: int
-) -> ReorientEnv:
-    """The plugin's env factory: ``num_envs`` die simulators seeded with ``seed``."""
-    return ReorientEnv(num_envs, params, env_config, seed)

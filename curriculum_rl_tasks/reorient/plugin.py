@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from curriculum_rl import MetricSpec, TaskPlugin
+from curriculum_rl_tasks.myohand.hand_env import hand_run_config
 from curriculum_rl_tasks.reorient import curricula
-from curriculum_rl_tasks.reorient.env import make_env
+from curriculum_rl_tasks.reorient.env import ReorientEnv
 from curriculum_rl_tasks.reorient.params import (
     MYOSUITE_P1,
     MYOSUITE_P2,
@@ -30,7 +29,7 @@ PLUGIN = TaskPlugin(
     ),
     params_type=ReorientParams,
     env_config_type=ReorientEnvConfig,
-    make_env=make_env,
+    env_type=ReorientEnv,
     metrics=(
         MetricSpec(
             "solved_fraction",
@@ -52,7 +51,8 @@ PLUGIN = TaskPlugin(
     default_curriculum="sds",
     variants=VARIANTS,
     render=render,
-    config_dir=Path(__file__).parent / "conf",
+    # The project's PPO settings (the core's defaults); episodes are 150 steps (1.5 s at 100 Hz).
+    run_config=hand_run_config(total_frames=20_000_000),
     # The paper's reorient.h5: 1,000 episodes of its task (Figures 5 and S5).
     recording_presets={"reorient": (("paper", 1000),)},
 )

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 import pytest
+from omegaconf import OmegaConf
 
 from curriculum_rl import list_tasks, load_task
 from curriculum_rl.cli import show
 from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.config.overrides import check_override_keys
 from curriculum_rl.run_objects import build_curriculum, required_params, resolve_env_config
-from tests.helpers import compose, require_pointmass
+from tests.helpers import add_test_plugin, compose, require_pointmass
 
 
 def _pairs():
@@ -132,3 +135,84 @@ def test_handoff_init_from_and_start_stage_defaults_and_keys():
     assert compose(["task=pointmass", "curriculum.start_stage=2"]).curriculum.start_stage == "2"
     with pytest.raises(ConfigError, match="did you mean init_from"):
         check_override_keys(["init_frm=/some/run"])
+
+
+def test_a_task_config_is_its_plugins_run_config_under_its_name():
+    require_pointmass()
+    plugin = load_task("pointmass")
+    cfg = compose(["task=pointmass"])
+    assert cfg.task.name == "pointmass" and dict(cfg.task.env) == {}
+    assert (cfg.algo.lr, cfg.collector.num_envs, cfg.total_frames) == (1e-3, 32, 1_000_000)
+    assert cfg.algo.lr == plugin.run_config["algo"]["lr"]
+    assert cfg.eval.final_task is False  # what the run config leaves out: the core's default
+    baoding = compose(["task=baoding"])
+    assert dict(baoding.task.env) == {
+        "observation": "joints",
+        "action_mapping": "sigmoid",
+        "physics_threads": 2,
+    }
+
+
+def test_curriculum_params_are_the_generators_defaults_and_default_leaves_them_empty():
+    require_pointmass()
+    cfg = compose(["task=pointmass", "curriculum=distance"])
+    assert OmegaConf.to_container(cfg.curriculum.params) == {
+        "distances": [0.25, 0.5, 1.0],
+        "threshold": 0.6,
+        "final_threshold": 0.55,
+        "window": 2,
+        "min_frames": 0,
+        "max_frames": None,
+    }
+    params = compose(["task=pointmass", "curriculum=distance", "curriculum.params.window=5"])
+    assert params.curriculum.params.window == 5 and params.curriculum.params.threshold == 0.6
+    default = compose(["task=pointmass"])
+    assert default.curriculum.name == "default" and dict(default.curriculum.params) == {}
+    # so that another curriculum chosen by name on top of it gets its own defaults
+    budget = compose(["task=pointmass", "curriculum.name=budget"]).curriculum
+    assert len(build_curriculum(load_task("pointmass"), budget).stages) == 3
+
+
+def test_generator_defaults_hold_plain_data_only():
+    from curriculum_rl.run_objects import generator_defaults
+
+    table = MappingProxyType({"a": (3,)})  # plain data in an immutable mapping
+    thing = object()
+
+    def generator(base_params, needed, ranges=(1, 2), table=table, obj=thing, x=None):
+        return []
+
+    assert generator_defaults(generator) == {"ranges": [1, 2], "table": {"a": [3]}, "x": None}
+
+
+def test_two_tasks_with_a_curriculum_of_one_name_each_compose_their_own_defaults(monkeypatch):
+    require_pointmass()
+    add_test_plugin(monkeypatch, "twin_near", "twin_tasks:NEAR")
+    add_test_plugin(monkeypatch, "twin_far", "twin_tasks:FAR")
+    for task, distance, label, frames in (
+        ("twin_near", 0.3, "near", 1000),
+        ("twin_far", 0.9, "far", 2000),
+    ):
+        cfg = compose([f"task={task}", "curriculum=reach"])
+        assert cfg.task.name == task and cfg.curriculum.name == "reach"
+        assert dict(cfg.curriculum.params) == {"distance": distance, "label": label}
+        assert cfg.total_frames == frames and cfg.task.env.episode_steps == 20
+        (stage,) = build_curriculum(load_task(task), cfg.curriculum).stages
+        assert stage.params.target_distance == distance
+    cfg = compose(["task=twin_far", "curriculum=reach", "curriculum.params.distance=0.5"])
+    assert cfg.curriculum.params == {"distance": 0.5, "label": "far"}
+    assert compose(["task=twin_near", "curriculum=none"]).curriculum.params == {}
+
+
+def test_the_store_holds_the_installed_tasks_only(monkeypatch):
+    require_pointmass()
+    from hydra.core.config_store import ConfigStore
+
+    with monkeypatch.context() as patch:
+        add_test_plugin(patch, "twin_near", "twin_tasks:NEAR")
+        compose(["task=pointmass"])
+        assert "twin_near.yaml" in ConfigStore.instance().repo["task"]
+    compose(["task=pointmass"])
+    tasks = ConfigStore.instance().repo["task"]
+    assert "twin_near.yaml" not in tasks and "twin_near_reach.yaml" not in tasks
+    assert {f"{name}.yaml" for name in list_tasks()} == set(tasks)

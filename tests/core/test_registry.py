@@ -7,9 +7,9 @@ import sys
 
 import pytest
 
-from curriculum_rl import TaskPlugin, load_task
+from curriculum_rl import MetricSpec, TaskPlugin, load_task
 from curriculum_rl.registry import BrokenPluginError, TaskNotFoundError
-from tests.helpers import add_test_plugin, require_pointmass
+from tests.helpers import add_test_plugin, compose, require_pointmass
 
 
 def test_listing_reads_names_without_importing_any_plugin():
@@ -55,7 +55,7 @@ def test_plugin_definitions_are_validated():
         description="",
         params_type=P,
         env_config_type=P,
-        make_env=None,
+        env_type=None,
         metrics=(),
         primary_metric="m",
         curricula={"c": list},
@@ -63,3 +63,33 @@ def test_plugin_definitions_are_validated():
     )
     with pytest.raises(ValueError, match="primary_metric 'm' is not one of its metrics"):
         TaskPlugin(**kwargs)
+    kwargs["metrics"] = (MetricSpec("m", ""),)
+    with pytest.raises(ValueError, match="run_config sets task.name; it is the plugin's name"):
+        TaskPlugin(**kwargs, run_config={"task": {"name": "other"}})
+    with pytest.raises(TypeError, match="run_config must be a mapping of plain data"):
+        TaskPlugin(**kwargs, run_config={"algo": {"lr": object()}})
+    made = []
+    plugin = TaskPlugin(
+        **{**kwargs, "env_type": lambda *args: made.append(args) or "env"},
+        run_config={"total_frames": 5},
+    )
+    assert plugin.make_env(2, "params", "config", 7) == "env" and made == [
+        (2, "params", "config", 7)
+    ]
+
+
+def test_a_broken_plugin_chosen_on_the_command_line_fails_in_one_line(monkeypatch, capsys):
+    from curriculum_rl.cli import main
+
+    add_test_plugin(monkeypatch, "broken", "no_such_module_anywhere:PLUGIN")
+    for mode in ("show", "train"):
+        with pytest.raises(SystemExit) as stop:
+            main(["task=broken", f"mode={mode}"])
+        assert stop.value.code == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+        assert "task plugin 'broken'" in err and "'no_such_module_anywhere:PLUGIN'" in err
+    require_pointmass()  # the other tasks still compose
+    from curriculum_rl.cli import show
+
+    assert "distance_1" in show(compose(["task=pointmass"]))

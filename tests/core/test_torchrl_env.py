@@ -71,13 +71,13 @@ def test_a_collector_carries_recurrent_state_and_resets_it_at_episode_starts():
     from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic
     from curriculum_rl.run_objects import EnvFactory
     from curriculum_rl.train.collection import _worker_env
-    from curriculum_rl_pointmass.env import PointMassEnvConfig, PointMassParams, make_env
+    from curriculum_rl_pointmass.env import PointMassEnv, PointMassEnvConfig, PointMassParams
 
     norm = RunningMeanStd(6)
     actor = RecurrentActor(norm, 6, 2, 8, (8,))
     critic = RecurrentCritic(norm, 6, 8, (8,))
     shapes = {k: (1, 8) for k in ("actor_h", "actor_c", "critic_h", "critic_c")}
-    factory = EnvFactory(make_env, PointMassParams(), PointMassEnvConfig(episode_steps=5))
+    factory = EnvFactory(PointMassEnv, PointMassParams(), PointMassEnvConfig(episode_steps=5))
     env = _worker_env(factory, 3, 0, shapes, 0)
     collector = Collector(
         env,

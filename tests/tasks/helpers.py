@@ -2,8 +2,10 @@
 makes the same way (its task-specific numbers stay in its own tests).
 
 What ``tests/tasks/test_contract.py`` already checks for every registered task -- protocol
-membership, observation shape and dtype, finite values, same seed -> same rollout, other seed ->
-other rollout, every curriculum stage builds an env -- is not repeated here.
+membership, shapes and dtypes of observations, rewards and flags, finite values, a step reporting
+exactly the episode statistics ``episode_keys`` names, same seed -> same rollout, other seed ->
+other rollout, ``seed()`` as good as a new env, params applied at episode starts only (masked
+resets included), every curriculum stage and variant builds an env -- is not repeated here.
 """
 
 from __future__ import annotations
@@ -97,9 +99,9 @@ def check_protocol(
     task_stats: tuple[str, ...],
 ) -> Any:
     """A 3-env batch is a ``RecordableEnv`` with these sizes (39 muscles) and control step,
-    whose episode statistics are the common ones, then ``task_stats``, all of them reported by a
-    step with float32 rewards; returns the env. (Membership of ``BatchedEnv`` and the shapes and
-    dtypes of observations and rewards: ``tests/tasks/test_contract.py``.)"""
+    whose episode statistics are the common ones, then ``task_stats``; returns the env.
+    (Membership of ``BatchedEnv``, the shapes and dtypes of observations, rewards and flags, and
+    a step reporting exactly these statistics: ``tests/tasks/test_contract.py``.)"""
     env = make_env(3)
     assert isinstance(env, RecordableEnv)
     assert (env.observation_size, env.action_size, env.max_episode_steps) == (
@@ -109,10 +111,6 @@ def check_protocol(
     assert episode_keys(env) == (
         "episode_return", "episode_length", "unstable", "solved_fraction", *task_stats,
     )  # fmt: skip
-    env.reset()
-    result = env.step(np.zeros((3, 39)))
-    assert set(result.episode) == set(episode_keys(env))
-    assert result.reward.dtype == np.float32
     return env
 
 
@@ -214,7 +212,8 @@ def check_free_hand_episode_stats(
 
 def check_seeding_beyond_the_contract(make_env: MakeEnv, params: Any, n: int) -> None:
     """Rollouts with ``params`` do not depend on the physics thread count, and ``seed()``
-    re-seeds an env as if it had been built with that seed."""
+    re-seeds an env as if it had been built with that seed (the contract checks that with the
+    final task's params; ``params`` here draw more of a task's random choices)."""
     a = rollout(make_env(n, params, seed=3))
     assert np.array_equal(a, rollout(make_env(n, params, seed=3, physics_threads=2)))
     reseeded = make_env(n, params, seed=99)

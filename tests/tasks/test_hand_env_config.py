@@ -1,4 +1,5 @@
-"""The MyoHand tasks' env configs: one base (HandEnvConfig), each task's defaults, CLI overrides."""
+"""The MyoHand tasks' env configs: one base (HandEnvConfig), each task's defaults, CLI overrides;
+the params type their envs take."""
 
 from __future__ import annotations
 
@@ -70,3 +71,16 @@ def test_cli_overrides_and_validation(task: str) -> None:
     if "object_hinge_armature" in TASKS[task][3]:
         with pytest.raises(ValueError, match="object_hinge_armature must be >= 0"):
             resolve_env_config(plugin, {"object_hinge_armature": -1.0})
+
+
+@pytest.mark.parametrize("task", sorted(TASKS))
+def test_set_params_takes_only_the_tasks_params_type(task: str) -> None:
+    # When set_params takes effect (episode starts only): tests/tasks/test_contract.py.
+    plugin = load_task(task)
+    env = plugin.make_env(1, plugin.base_params(), resolve_env_config(plugin, {}), 0)
+    try:
+        for wrong in (object(), {"task": "hold"}):
+            with pytest.raises(TypeError, match=f"params must be {plugin.params_type.__name__}"):
+                env.set_params(wrong)
+    finally:
+        env.close()

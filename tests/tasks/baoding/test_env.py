@@ -333,29 +333,6 @@ def test_seeding_is_deterministic(make_env) -> None:
     helpers.check_seeding_beyond_the_contract(make_env, params, 4)
 
 
-def test_set_params_applies_at_next_reset_only(make_env) -> None:
-    env = make_env(2, dataclasses.replace(NO_DROP, period=2.0))
-    obs = env.reset()
-    start = [target_angle(target_local(env, obs, i), 0.025, 0.028)[0] for i in range(2)]
-    env.set_params(dataclasses.replace(NO_DROP, task="hold", x_radius=(0.03, 0.03)))
-    actions = helpers.random_actions(2)
-    for _ in range(10):
-        obs = env.step(next(actions)).observation
-    for i in range(2):  # still the old episode: rotating, old radius
-        assert env.params[i].task == "ccw" and env.x_radius[i] == 0.025
-        got = target_angle(target_local(env, obs, i), 0.025, 0.028)[0]
-        assert wrap(got - start[i] - 2 * math.pi * 9 * DT / 2.0) == pytest.approx(0, abs=2e-3)
-    obs = env.reset(np.array([False, True]))
-    assert env.params[0].task == "ccw" and env.params[1].task == "hold"
-    assert env.x_radius[1] == 0.03 and env.condition[1] == HOLD
-    held = target_angle(target_local(env, obs, 1), 0.03, 0.028)[0]
-    for _ in range(5):
-        obs = env.step(next(actions)).observation
-    assert target_angle(target_local(env, obs, 1), 0.03, 0.028)[0] == pytest.approx(held, abs=1e-3)
-    with pytest.raises(TypeError):
-        env.set_params({"task": "hold"})
-
-
 def test_random_task_draws_all_conditions(make_env) -> None:
     env = make_env(30, dataclasses.replace(PHASE_1, task="random"))
     env.reset()

@@ -180,21 +180,6 @@ def test_seeding_is_deterministic(make_env) -> None:
     helpers.check_seeding_beyond_the_contract(make_env, params, 4)
 
 
-def test_set_params_applies_at_next_reset_only(make_env) -> None:
-    env = make_env(2)
-    env.reset()
-    target = env.target.copy()
-    env.set_params(dataclasses.replace(MYOSUITE, target_distance=0.0, pose_threshold=0.2))
-    env.step(np.zeros((2, 39)))
-    assert np.array_equal(env.target, target) and env.threshold == pytest.approx([0.7, 0.7])
-    obs = env.reset(np.array([True, False]))
-    assert np.abs(obs[0, J["pose_err"]]).max() < 1e-6  # the new knob: target on the start
-    assert env.threshold == pytest.approx([0.2, 0.7])
-    assert np.array_equal(env.target[1], target[1])
-    with pytest.raises(TypeError):
-        env.set_params(object())
-
-
 def test_instability_ends_only_that_episode(make_env) -> None:
     r = helpers.check_instability_ends_only_that_episode(make_env)
     assert np.isfinite(r.episode["pose_error"]).all()  # the last finite error

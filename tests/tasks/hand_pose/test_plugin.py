@@ -27,10 +27,6 @@ def test_plugin_declaration() -> None:
     assert set(PLUGIN.curricula) == {"target_distance", "half_range", "none"}
     assert PLUGIN.variants == {"myosuite": MYOSUITE, "paper": PAPER}
     assert [m.name for m in PLUGIN.metrics] == ["solved_fraction", "pose_error", "effort"]
-    conf = PLUGIN.config_dir
-    assert (conf / "task" / "hand_pose.yaml").read_text().startswith("# @package _global_")
-    for name in ("target_distance", "half_range"):  # `none` and `default` are the core's
-        assert (conf / "curriculum" / f"{name}.yaml").is_file()
     assert dict(PLUGIN.recording_presets) == {"control": (("paper", 1000),)}
 
 

@@ -165,18 +165,6 @@ def test_seeding_is_deterministic(make_env) -> None:
     helpers.check_seeding_beyond_the_contract(make_env, params, 4)
 
 
-def test_set_params_applies_at_next_reset_only(make_env) -> None:
-    env = make_env(2)
-    env.reset()
-    target = env.target.copy()
-    env.set_params(dataclasses.replace(MYOSUITE, target_region=0.0))
-    env.step(np.zeros((2, 39)))
-    assert np.array_equal(env.target, target)
-    obs = env.reset(np.array([True, False]))
-    assert np.abs(obs[0, J["reach_err"]]).max() < 1e-6
-    assert np.array_equal(env.target[1], target[1])
-
-
 def test_instability_ends_only_that_episode(make_env) -> None:
     helpers.check_instability_ends_only_that_episode(make_env)
 

@@ -23,9 +23,6 @@ def test_plugin_declaration() -> None:
     assert set(PLUGIN.curricula) == {"target_region", "none"}
     assert PLUGIN.variants == {"myosuite": MYOSUITE}
     assert [m.name for m in PLUGIN.metrics] == ["solved_fraction", "reach_error", "effort"]
-    conf = PLUGIN.config_dir
-    assert (conf / "task" / "hand_reach.yaml").read_text().startswith("# @package _global_")
-    assert (conf / "curriculum" / "target_region.yaml").is_file()
 
 
 def test_target_region_curriculum_grows_to_the_final_task() -> None:

@@ -208,22 +208,6 @@ def test_seeding_is_deterministic(make_env) -> None:
     helpers.check_seeding_beyond_the_contract(make_env, params, 3)
 
 
-def test_set_params_applies_at_next_reset_only(make_env) -> None:
-    env = make_env(2, NO_DROP)
-    env.reset()
-    goals = env.goal_euler.copy()
-    fixed = dataclasses.replace(NO_DROP, goal_rot=(0.2, 0.2))
-    env.set_params(fixed)
-    for _ in range(3):
-        env.step(np.zeros((2, 39)))
-    assert env.goal_euler == pytest.approx(goals)
-    env.reset(np.array([True, False]))
-    assert env.params[0] is fixed and env.params[1] is NO_DROP
-    assert env.goal_euler[0] == pytest.approx([0.2, 0.2, 0.0])
-    with pytest.raises(TypeError):
-        env.set_params({"goal_rot": (0, 0)})
-
-
 def test_gimbal_lock_stays_regular(make_env) -> None:
     # A pen axis along the pen body's start x axis puts the middle hinge at -pi/2 (gimbal lock).
     env = make_env(2, dataclasses.replace(NO_DROP, goal_rot=(0.0, 0.0)))

@@ -9,8 +9,6 @@ from curriculum_rl_tasks.reorient.params import PAPER, ReorientEnvConfig
 from tests.tasks.helpers import env_fixture
 
 J = OBS_LAYOUT["joints"]
-# A die that never counts as dropped, for checks that need whole episodes.
-NO_DROP = dataclasses.replace(PAPER, drop_threshold=1e9)
 # Start on the goal (the SDS hold).
 HOLD = dataclasses.replace(PAPER, rsi_probability=1.0, rsi_distance=(0.0, 0.0))
 

@@ -22,7 +22,7 @@ from curriculum_rl_tasks.reorient.params import (
 )
 from tests.tasks import helpers
 
-from .conftest import HOLD, NO_DROP, J
+from .conftest import HOLD, J
 
 DT = 0.01
 
@@ -240,27 +240,6 @@ def test_seeding_is_deterministic(make_env) -> None:
     # Same seed -> same rollout and other seed -> other rollout: test_contract.py.
     params = dataclasses.replace(MYOSUITE_P2, rsi_probability=0.5)
     helpers.check_seeding_beyond_the_contract(make_env, params, 3)
-
-
-def test_set_params_applies_at_next_reset_only(make_env) -> None:
-    env = make_env(2, NO_DROP)
-    env.reset()
-    goals = env.goal_euler.copy()
-    wide = dataclasses.replace(
-        NO_DROP, goal_rot=(1.0, 1.0), rsi_probability=1.0, rsi_distance=(0.0, 0.0)
-    )
-    env.set_params(wide)
-    actions = helpers.random_actions(2)
-    for _ in range(3):
-        env.step(next(actions))
-    assert env.goal_euler == pytest.approx(goals) and env.params[1] is NO_DROP
-    obs = env.reset(np.array([False, True]))
-    assert env.params[0] is NO_DROP and env.params[1] is wide
-    assert env.goal_euler[1] == pytest.approx([1.0, 1.0, 1.0])
-    assert env.rsi.tolist() == [False, True]
-    assert np.abs(obs[1, J["rot_err"]]).max() < 1e-6  # started on the new goal
-    with pytest.raises(TypeError):
-        env.set_params({"goal_rot": (0, 0)})
 
 
 def test_die_randomisation_is_consistent(make_env) -> None:

@@ -30,10 +30,6 @@ def test_plugin_declaration() -> None:
     assert [m.name for m in PLUGIN.metrics] == [
         "solved_fraction", "success", "effort", "final_pos_dist", "final_rot_dist",
     ]  # fmt: skip
-    conf = PLUGIN.config_dir
-    assert (conf / "task" / "reorient.yaml").read_text().startswith("# @package _global_")
-    for name in ("sds", "range_only"):  # `none` and `default` are the core's
-        assert (conf / "curriculum" / f"{name}.yaml").is_file()
     assert dict(PLUGIN.recording_presets) == {"reorient": (("paper", 1000),)}
 
 

@@ -13,7 +13,6 @@ the env as its constructor keyword ``healthy_reward``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 from curriculum_rl import Stage
 from curriculum_rl.gymnasium_task import (
@@ -73,5 +72,28 @@ PLUGIN = gym_task(
         "final": {"healthy_reward": FINAL_BONUS},
         "env_default": {"healthy_reward": 10.0},  # the bonus the env pays by default
     },
-    config_dir=Path(__file__).parent / "conf",
+    # PPO settings that learn it in minutes on 2 CPU cores (the gym task's, with 32 evaluation
+    # episodes and 1M frames in all).
+    run_config={
+        "algo": {
+            "lr": 3.0e-4,
+            "gamma": 0.99,
+            "gae_lambda": 0.95,
+            "clip_epsilon": 0.2,
+            "entropy_coeff": 0.0,
+            "critic_coeff": 0.5,
+            "max_grad_norm": 0.5,
+            "epochs": 10,
+            "steps_per_env": 128,
+            "minibatch_size": 512,
+            "sequence_length": 32,
+            "lstm_hidden": 64,
+            "mlp_hidden": [64, 64],
+            "log_std_init": -0.5,
+        },
+        "collector": {"num_envs": 16, "rollout_length": 128},
+        "eval": {"every_frames": 20_480, "episodes": 32, "num_envs": 16, "final_task": True},
+        "checkpoint": {"every_frames": 204_800},
+        "total_frames": 1_000_000,
+    },
 )

@@ -151,10 +151,3 @@ class PointMassEnv:
 
     def close(self) -> None:
         pass
-
-
-def make_env(
-    num_envs: int, params: PointMassParams, env_config: PointMassEnvConfig, seed: int
-) -> PointMassEnv:
-    """The plugin's env factory."""
-    return PointMassEnv(num_envs, params, env_config, seed)

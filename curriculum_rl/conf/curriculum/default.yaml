@@ -1,2 +1,0 @@
-# The task's default curriculum.
-name: default

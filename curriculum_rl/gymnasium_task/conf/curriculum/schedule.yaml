@@ -1,2 +1,0 @@
-# One stage per value of the knobs listed in curriculum.params.knobs (gymnasium tasks).
-name: schedule

@@ -1,2 +1,0 @@
-# Curriculum 'sds' of the task (its curricula.py; parameters: curriculum.params.*).
-name: sds

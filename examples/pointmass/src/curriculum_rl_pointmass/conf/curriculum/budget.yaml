@@ -1,2 +1,0 @@
-# A fixed schedule: each stage for a frame budget (deterministic in frames).
-name: budget

@@ -1,2 +1,0 @@
-# The point mass's distance curriculum.
-name: distance
