@@ -1,11 +1,19 @@
-"""A run's life cycle around the loop: stopping gracefully on a signal, the progress bar."""
+"""A run's life cycle around the loop: stopping gracefully on a signal, recording how a run
+that does not end normally ended, the progress bar."""
 
 from __future__ import annotations
 
 import signal
 import sys
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
+
+from curriculum_rl.train.checkpoint import Counters, list_checkpoints
+from curriculum_rl.train.collection import EnvWorkerError
+from curriculum_rl.train.ppo import TrainingDivergedError
+from curriculum_rl.train.run_dir import RunDir
 
 _STOP_SIGNALS = tuple(
     getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGUSR2") if hasattr(signal, name)
@@ -53,6 +61,27 @@ class GracefulStop:
     def __exit__(self, *exc: Any) -> None:
         for sig, handler in self._previous.items():
             signal.signal(sig, handler)
+
+
+@contextmanager
+def recorded_ending(run: RunDir, counters: Counters) -> Iterator[None]:
+    """Record how a run that does not end normally ended: a requested stop (already
+    checkpointed, :class:`Stopped`) leaves as ``KeyboardInterrupt``; a second interrupt logs
+    ``interrupted`` with the last checkpoint; a fault (non-finite values, a dead env worker)
+    logs ``fault`` and is raised again naming the frames and the last good checkpoint."""
+    try:
+        yield
+    except Stopped:
+        raise KeyboardInterrupt from None
+    except KeyboardInterrupt:  # a second interrupt: stop at once, keep what was saved
+        last = list_checkpoints(run.checkpoints)
+        run.event("interrupted", frames=counters.frames, checkpoint=str(last[-1]) if last else None)
+        raise
+    except (TrainingDivergedError, EnvWorkerError) as exc:
+        run.event("fault", error=type(exc).__name__, message=str(exc), frames=counters.frames)
+        last = list_checkpoints(run.checkpoints)
+        hint = f"; the last good checkpoint is {last[-1]}" if last else ""
+        raise type(exc)(f"{exc} (at {counters.frames} frames){hint}") from exc
 
 
 def progress_bar(cfg: Any, initial: int) -> Any:

@@ -104,6 +104,29 @@ class MetricsLogger:
         elif backend == "mlflow":
             self._tracker = _mlflow(run_dir, project, tracking_uri)
 
+    @classmethod
+    def for_run(
+        cls,
+        run_dir: RunDir,
+        logger_cfg: Any,
+        keep: Iterable[str],
+        elapsed_before: float,
+        resumed_at: int | None = None,
+    ) -> MetricsLogger:
+        """The logger a run's ``logger`` config asks for; a run resumed at frame ``resumed_at``
+        first moves the rows past it aside (:func:`discard_metrics_after`)."""
+        if resumed_at is not None:
+            discard_metrics_after(run_dir.metrics, resumed_at)
+        return cls(
+            run_dir,
+            backend=str(logger_cfg.backend),
+            elapsed_before=elapsed_before,
+            keep=keep,
+            project=str(logger_cfg.get("project", "curriculum-rl")),
+            offline=bool(logger_cfg.get("offline", False)),
+            tracking_uri=logger_cfg.get("tracking_uri"),
+        )
+
     def elapsed(self) -> float:
         """Seconds of training so far, including those before a resume."""
         return time.time() - self._start

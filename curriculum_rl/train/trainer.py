@@ -42,7 +42,6 @@ from curriculum_rl.train.checkpoint import (
     TrainingState,
     checkpoint_path,
     library_versions,
-    list_checkpoints,
     prune_checkpoints,
     rng_state,
     save_checkpoint,
@@ -50,7 +49,6 @@ from curriculum_rl.train.checkpoint import (
     version_changes,
 )
 from curriculum_rl.train.collection import (
-    EnvWorkerError,
     ExperienceCollector,
     episode_statistics,
 )
@@ -61,10 +59,10 @@ from curriculum_rl.train.learner import (
     StageBest,
     find_starting_point,
 )
-from curriculum_rl.train.lifecycle import GracefulStop, Stopped, progress_bar
+from curriculum_rl.train.lifecycle import GracefulStop, Stopped, progress_bar, recorded_ending
 from curriculum_rl.train.plots import curve_metrics, plot_learning_curve
 from curriculum_rl.train.ppo import PPO, TrainingDivergedError, check_batch_shapes
-from curriculum_rl.train.run_dir import MetricsLogger, RunDir, discard_metrics_after
+from curriculum_rl.train.run_dir import MetricsLogger, RunDir
 
 log = logging.getLogger(__name__)
 
@@ -180,7 +178,9 @@ class Trainer:
             fault_dir=self.run.root / "faults",
         )
         # 5. logger
-        self.logger = self._open_logger()
+        resumed_at = None if self.resumed is None else c.frames  # later rows are collected again
+        keep = curve_metrics(self.plugin.primary_metric)
+        self.logger = MetricsLogger.for_run(self.run, cfg.logger, keep, c.wall_time_s, resumed_at)
         self._log_start()
         # 6. curriculum: bring the envs and PPO to the current stage
         reason = "run start" if self.resumed is None else "resume"
@@ -190,47 +190,35 @@ class Trainer:
         progress = progress_bar(cfg, c.frames)
         outcome = Outcome.STAYED
         try:
-            with GracefulStop() as stop:
-                while c.frames < int(cfg.total_frames) and outcome is not Outcome.FINISHED:
-                    batch = self._collect(int(self.ppo.settings["steps_per_env"]), stop)
-                    if batch is not None:
-                        metrics = self._learn(batch)
-                        if int(cfg.eval.every_frames) > 0 and (
-                            c.frames - c.last_eval_frame >= int(cfg.eval.every_frames)
-                        ):
-                            outcome = self._evaluate_and_observe(metrics)
-                        self.logger.log(metrics, c.frames)
-                        if c.frames - c.last_ckpt_frame >= int(cfg.checkpoint.every_frames):
-                            self._write_checkpoint()
-                            self._plot()
-                        progress.update(batch.numel())
-                        progress.set_postfix_str(self._postfix(), refresh=False)
-                    if stop.requested:  # between iterations the state is consistent: save it
-                        self._stop_with_checkpoint(stop)
-            if int(cfg.eval.every_frames) > 0 and c.last_eval_frame < c.frames:
-                metrics = {}
-                self._evaluate_and_observe(metrics)
-                self.logger.log(metrics, c.frames)
-            self._write_checkpoint()
-            self.run.event(
-                "end",
-                frames=c.frames,
-                stage=self.curriculum.index,
-                curriculum_mastered=self.curriculum.mastered_last,
-            )
-        except Stopped:
-            raise KeyboardInterrupt from None
-        except KeyboardInterrupt:  # a second interrupt: stop at once, keep what was saved
-            last = list_checkpoints(self.run.checkpoints)
-            self.run.event(
-                "interrupted", frames=c.frames, checkpoint=str(last[-1]) if last else None
-            )
-            raise
-        except (TrainingDivergedError, EnvWorkerError) as exc:
-            self.run.event("fault", error=type(exc).__name__, message=str(exc), frames=c.frames)
-            last = list_checkpoints(self.run.checkpoints)
-            hint = f"; the last good checkpoint is {last[-1]}" if last else ""
-            raise type(exc)(f"{exc} (at {c.frames} frames){hint}") from exc
+            with recorded_ending(self.run, c):
+                with GracefulStop() as stop:
+                    while c.frames < int(cfg.total_frames) and outcome is not Outcome.FINISHED:
+                        batch = self._collect(int(self.ppo.settings["steps_per_env"]), stop)
+                        if batch is not None:
+                            metrics = self._learn(batch)
+                            if int(cfg.eval.every_frames) > 0 and (
+                                c.frames - c.last_eval_frame >= int(cfg.eval.every_frames)
+                            ):
+                                outcome = self._evaluate_and_observe(metrics)
+                            self.logger.log(metrics, c.frames)
+                            if c.frames - c.last_ckpt_frame >= int(cfg.checkpoint.every_frames):
+                                self._write_checkpoint()
+                                self._plot()
+                            progress.update(batch.numel())
+                            progress.set_postfix_str(self._postfix(), refresh=False)
+                        if stop.requested:  # consistent between iterations: save it
+                            self._stop_with_checkpoint(stop)
+                if int(cfg.eval.every_frames) > 0 and c.last_eval_frame < c.frames:
+                    metrics = {}
+                    self._evaluate_and_observe(metrics)
+                    self.logger.log(metrics, c.frames)
+                self._write_checkpoint()
+                self.run.event(
+                    "end",
+                    frames=c.frames,
+                    stage=self.curriculum.index,
+                    curriculum_mastered=self.curriculum.mastered_last,
+                )
         finally:
             progress.close()
             self._shutdown()
@@ -401,20 +389,6 @@ class Trainer:
         resumed = self.resumed is not None
         name = f"config.resumed_{self.counters.frames}.yaml" if resumed else "config.yaml"
         (self.run.root / name).write_text(OmegaConf.to_yaml(self.cfg, resolve=True))
-
-    def _open_logger(self) -> MetricsLogger:
-        cfg = self.cfg
-        if self.resumed is not None:  # the rows past the checkpoint are collected again
-            discard_metrics_after(self.run.metrics, self.counters.frames)
-        return MetricsLogger(
-            self.run,
-            backend=str(cfg.logger.backend),
-            elapsed_before=self.counters.wall_time_s,
-            keep=curve_metrics(self.plugin.primary_metric),
-            project=str(cfg.logger.get("project", "curriculum-rl")),
-            offline=bool(cfg.logger.get("offline", False)),
-            tracking_uri=cfg.logger.get("tracking_uri"),
-        )
 
     def _log_start(self) -> None:
         """The start/resume (and init_from) events, versions.json and the timeline."""
