@@ -124,9 +124,15 @@ def test_a_run_killed_after_a_checkpoint_resumes_to_the_same_stage_and_frames(tm
 def test_the_console_script_works_after_a_non_editable_install_from_any_directory(tmp_path):
     """Build a wheel, install it (no deps) into a fresh target and run it from elsewhere."""
     require_pointmass()
+    # Built from a copy without build outputs: setuptools reuses a checkout's build/lib, which
+    # keeps modules deleted since, and would leave build/ in the checkout.
+    source = tmp_path / "source"
+    shutil.copytree(
+        REPO, source, ignore=shutil.ignore_patterns(".venv", "build", "*.egg-info", ".git", "runs")
+    )
     wheels = tmp_path / "wheels"
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(REPO)],
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(source)],
         check=True,
         capture_output=True,
     )
