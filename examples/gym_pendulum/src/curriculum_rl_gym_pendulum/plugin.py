@@ -23,6 +23,7 @@ from curriculum_rl.gymnasium_task import (
     gym_task,
     schedule,
 )
+from curriculum_rl.gymnasium_task.plugin import RUN_CONFIG
 
 # The final task's survival bonus per step (the env's default is 10).
 FINAL_BONUS = 0.7
@@ -72,28 +73,11 @@ PLUGIN = gym_task(
         "final": {"healthy_reward": FINAL_BONUS},
         "env_default": {"healthy_reward": 10.0},  # the bonus the env pays by default
     },
-    # PPO settings that learn it in minutes on 2 CPU cores (the gym task's, with 32 evaluation
-    # episodes and 1M frames in all).
+    # The gym task's PPO settings (they learn it in minutes on 2 CPU cores), with 32 evaluation
+    # episodes and 1M frames in all.
     run_config={
-        "algo": {
-            "lr": 3.0e-4,
-            "gamma": 0.99,
-            "gae_lambda": 0.95,
-            "clip_epsilon": 0.2,
-            "entropy_coeff": 0.0,
-            "critic_coeff": 0.5,
-            "max_grad_norm": 0.5,
-            "epochs": 10,
-            "steps_per_env": 128,
-            "minibatch_size": 512,
-            "sequence_length": 32,
-            "lstm_hidden": 64,
-            "mlp_hidden": [64, 64],
-            "log_std_init": -0.5,
-        },
-        "collector": {"num_envs": 16, "rollout_length": 128},
-        "eval": {"every_frames": 20_480, "episodes": 32, "num_envs": 16, "final_task": True},
-        "checkpoint": {"every_frames": 204_800},
+        **RUN_CONFIG,
+        "eval": {**RUN_CONFIG["eval"], "episodes": 32},
         "total_frames": 1_000_000,
     },
 )
