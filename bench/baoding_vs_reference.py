@@ -39,6 +39,7 @@ MILESTONES = {
 }
 TARGET_RATIO = 0.8  # issue 14: >= 0.8 x the reference's episode length at 800k and 1.6M frames
 EPISODE_WINDOW = 100  # SB3's ep_info_buffer
+WALL_TIME = "wall_time_s"  # read_run's key for the training seconds per logged frame count
 
 
 def read_reference(path: Path) -> dict[str, np.ndarray]:
@@ -52,16 +53,21 @@ def read_reference(path: Path) -> dict[str, np.ndarray]:
 
 def read_run(run_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """metrics.csv of a run (or metrics.csv.gz, as runs' logs are kept in the repo) as
-    metric -> (frames, values)."""
+    metric -> (frames, values), with the training seconds at each logged frame count under
+    :data:`WALL_TIME`."""
     path = run_dir / "metrics.csv"
     if not path.exists() and path.with_suffix(".csv.gz").exists():
         path = path.with_suffix(".csv.gz")
     if not path.exists():
         sys.exit(f"error: {path} not found: pass a run directory")
     series: dict[str, list[tuple[float, float]]] = {}
+    wall: dict[float, float] = {}
     with gzip.open(path, "rt", newline="") if path.suffix == ".gz" else path.open(newline="") as f:
         for row in csv.DictReader(f):
-            series.setdefault(row["metric"], []).append((float(row["frames"]), float(row["value"])))
+            frames = float(row["frames"])
+            series.setdefault(row["metric"], []).append((frames, float(row["value"])))
+            wall.setdefault(frames, float(row["wall_time_s"]))
+    series[WALL_TIME] = sorted(wall.items())
     return {k: tuple(np.array(c) for c in zip(*v, strict=True)) for k, v in series.items()}
 
 

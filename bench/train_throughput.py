@@ -27,13 +27,16 @@ env worker processes (``MultiSyncCollector``) with half the envs each, single-th
 
 Settings: **(a)** the paper's Table 2 (16 envs × 128 steps, minibatch 32 = sequences of 32,
 10 epochs, LSTM 256 actor and critic); **(b)** our throughput preset ``algo=throughput``
-(64 envs × 128 steps, minibatches of 8 whole env rows × 128 steps = 1,024 frames, 10 epochs).
+(64 envs × 128 steps, minibatches of 8 whole env rows × 128 steps = 1,024 frames, 10 epochs);
+**(f)**, not run by default, the wall-clock preset ``algo=fast`` (64 envs × 32 steps = Table 2's
+2,048-frame batch, minibatches of 16 sequences of 32 steps, 10 epochs).
 
 Usage::
 
     python bench/train_throughput.py                 # everything (needs pip install sb3-contrib)
     python bench/train_throughput.py --skip-sb3 --batches 3
     python bench/train_throughput.py --settings b16 b   # what the preset's 64 envs buy
+    python bench/train_throughput.py --settings a f --skip-sb3   # algo=fast against Table 2
 """
 
 from __future__ import annotations
@@ -65,6 +68,17 @@ SETTINGS = {
         "envs": 64,
         "label": "throughput preset: 64 envs, minibatch 1024 (8 rows x 128), 10 epochs",
     },
+}
+# Not run by default: the wall-clock preset (Table 2's 2,048-frame batches from 64 envs x 32
+# steps, minibatches of 16 sequences of 32 steps), for bench/time_to_skill.py's decomposition.
+SETTINGS["f"] = {
+    "algo": "algo=fast",
+    "minibatch": 512,
+    "seq": 32,
+    "envs": 64,
+    "steps": 32,
+    "lr": 2.0e-4,
+    "label": "fast preset: 64 envs x 32 steps, minibatch 512 (16 x 32), 10 epochs",
 }
 # Not run by default: the preset at Table 2's 16 envs, to show what its env count buys.
 SETTINGS["b16"] = {
@@ -143,8 +157,9 @@ def measure_ours(setting: str, batches: int, workers: int, physics_threads: int)
     from curriculum_rl.train.run_dir import read_metrics
     from curriculum_rl.train.trainer import train
 
-    num_envs = SETTINGS[setting]["envs"]
-    frames = num_envs * STEPS
+    num_envs, steps = SETTINGS[setting]["envs"], SETTINGS[setting].get("steps", STEPS)
+    frames = num_envs * steps
+    batches *= STEPS // steps  # as many frames as a 128-step setting's batches
     with tempfile.TemporaryDirectory() as tmp:
         cfg = compose(
             [
@@ -156,7 +171,8 @@ def measure_ours(setting: str, batches: int, workers: int, physics_threads: int)
                 "logger.plot=false",
                 f"checkpoint.every_frames={10**12}",
                 f"collector.num_envs={num_envs}",
-                f"algo.steps_per_env={STEPS}",
+                f"algo.steps_per_env={steps}",
+                f"collector.rollout_length={steps}",
                 f"algo.epochs={EPOCHS}",
                 f"total_frames={frames * batches}",
                 f"collector.workers={workers}",
@@ -215,10 +231,10 @@ def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
     model = RecurrentPPO(
         "MlpLstmPolicy",
         venv,
-        n_steps=STEPS,
+        n_steps=s.get("steps", STEPS),
         batch_size=s["minibatch"],
         n_epochs=EPOCHS,
-        learning_rate=2.55673e-5,
+        learning_rate=s.get("lr", 2.55673e-5),
         gamma=0.99,
         gae_lambda=0.9,
         clip_range=0.3,
@@ -246,8 +262,8 @@ def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
             return out
 
         setattr(model, name, timed)
-    frames = s["envs"] * STEPS
-    model.learn(total_timesteps=frames * batches)
+    frames = s["envs"] * s.get("steps", STEPS)
+    model.learn(total_timesteps=frames * batches * (STEPS // s.get("steps", STEPS)))
     t_c, t_u = sum(times["collect"][1:]), sum(times["train"][1:])
     n = len(times["train"][1:])
     _emit(

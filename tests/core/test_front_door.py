@@ -37,7 +37,7 @@ def _fails(capsys, *args: str) -> str:
         ("curriculum.handoff=last", "curriculum.handoff='last'; choices: best, current"),
         ("device=foo", "device='foo'; choices: cpu, cuda, cuda:N"),
         ("algo.epochs=ten", "algo.epochs=ten: Value 'ten' of type 'str' could not be converted"),
-        ("algo=fastest", "choices for algo: default, table2_late, throughput"),
+        ("algo=fastest", "choices for algo: default, fast, table2_late, throughput"),
     ],
 )
 def test_bad_values_fail_in_one_line_before_any_work(tmp_path, capsys, override, message):
@@ -81,7 +81,7 @@ def test_help_says_what_the_tool_does(capsys, flag):
     for part in ("usage: curriculum-rl", "modes (mode=...)", "config groups:", "examples:"):
         assert part in out
     assert "pointmass   distance, budget, none" in out
-    assert "algo        default, table2_late, throughput" in out
+    assert "algo        default, fast, table2_late, throughput" in out
 
 
 def test_task_help_lists_its_curricula_and_knobs(capsys):
