@@ -35,10 +35,12 @@ REPO = Path(__file__).resolve().parents[1]
 CURVES = REPO.parent / "shared" / "reference" / "sds-curves"
 MILESTONES = {
     "stage01": (50_000, 200_000, 400_000, 800_000, 1_000_000, 1_600_000),
-    "stage02": (50_000, 200_000),
+    "stage02": (50_000, 200_000, 500_000, 1_000_000, 1_500_000, 2_000_000, 3_000_000, 4_000_000),
 }
 TARGET_RATIO = 0.8  # issue 14: >= 0.8 x the reference's episode length at 800k and 1.6M frames
 EPISODE_WINDOW = 100  # SB3's ep_info_buffer
+PROMOTION_EVALS = 3  # sds's promotion window, in evaluations
+DEFAULT_EVAL_EVERY = 51_200  # eval.every_frames, when a run's config is not beside its logs
 WALL_TIME = "wall_time_s"  # read_run's key for the training seconds per logged frame count
 
 
@@ -273,6 +275,18 @@ def stage02(args: argparse.Namespace) -> None:
             f"({rf[j] / 1e3:,.0f}k) | {ev[ef <= ef[i]].mean():.3f} | "
             f"{rv[rf <= rf[j]].mean():.3f} |"
         )
+    span = promotion_span(args.run)
+    ours = (
+        f"{np.convolve(ev, np.ones(PROMOTION_EVALS) / PROMOTION_EVALS, 'valid').max():.3f}"
+        if len(ev) >= PROMOTION_EVALS
+        else f"n/a ({len(ev)} evals)"
+    )
+    print(
+        f"\nreference step 02, eval/score / 1000: best single eval {rv.max():.3f}; best mean "
+        f"over {span / 1e3:,.0f}k frames (the span of our promotion window: "
+        f"{PROMOTION_EVALS} evals) {best_span_mean(rf, rv, span):.3f}; mean of all "
+        f"{rv.mean():.3f}. Ours: best mean of {PROMOTION_EVALS} consecutive evals {ours}"
+    )
     fig, ax = plt.subplots(figsize=(8, 4.3))
     cut = rf <= max(ef[-1], 200_000) * 1.05
     ax.plot(rf[cut] / 1e6, rv[cut], color="0.4", label="reference eval/score / 1000")
@@ -286,6 +300,23 @@ def stage02(args: argparse.Namespace) -> None:
         fig,
         args.out or REPO / "curriculum_rl_tasks" / "baoding" / "docs" / "stage02_vs_reference.png",
     )
+
+
+def promotion_span(run: Path) -> float:
+    """Frames covered by ``PROMOTION_EVALS`` consecutive evaluations of a run (its saved
+    ``eval.every_frames``)."""
+    import yaml
+
+    config = (
+        yaml.safe_load((run / "config.yaml").read_text()) if (run / "config.yaml").exists() else {}
+    )
+    every = float((config.get("eval") or {}).get("every_frames") or DEFAULT_EVAL_EVERY)
+    return PROMOTION_EVALS * every
+
+
+def best_span_mean(frames: np.ndarray, values: np.ndarray, span: float) -> float:
+    """The best mean of a curve's points over any ``span`` frames (from each point on)."""
+    return max(values[(frames >= f) & (frames < f + span)].mean() for f in frames)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -45,6 +45,14 @@ def test_stage01_logs_meet_the_issue_milestones(tmp_path, capsys):
     assert (tmp_path / "fig.png").stat().st_size > 20_000
 
 
+def test_best_span_mean_takes_every_window_of_the_span():
+    bench = _load_bench()
+    frames = np.array([0.0, 10.0, 20.0, 30.0])
+    values = np.array([1.0, 3.0, 5.0, 0.0])
+    assert bench.best_span_mean(frames, values, 20.0) == 4.0  # 3 and 5
+    assert bench.best_span_mean(frames, values, 5.0) == 5.0
+
+
 def test_stage02_compares_the_stage_s_evals_from_its_start(tmp_path, capsys):
     bench = _load_bench()
     if not (bench.CURVES / "02_rsi_period_30_tb_eval_score.csv").exists():
@@ -66,4 +74,7 @@ def test_stage02_compares_the_stage_s_evals_from_its_start(tmp_path, capsys):
     # stage 02 starts at 100k: its evals are at 50k (0.5) and 200k (0.7) frames into it
     assert "| 50k | 0.500 (50k) |" in out and "| 200k | 0.700 (200k) |" in out
     assert "| 0.600 | " in out  # the mean of the stage's evals up to 200k
+    # no config.yaml beside the logs: the promotion window spans 3 x 51,200 frames
+    assert "best mean over 154k frames (the span of our promotion window: 3 evals)" in out
+    assert "Ours: best mean of 3 consecutive evals n/a (2 evals)" in out  # 150k and 300k
     assert (tmp_path / "fig.png").exists()
