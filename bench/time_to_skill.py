@@ -66,15 +66,18 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{name}, mean of the last 100 training episodes; reach = {args.reach:g}")
     print("| run | frames/s | first reaches it at | frames | wall-clock | vs the first run |")
     print("|---|---|---|---|---|---|")
-    base = None
+    base = first_reach(*curves[0], args.reach)
     for label, run, (f, s, c) in zip(labels, args.runs, curves, strict=True):
         fps = f[-1] / s[-1] if s[-1] > 0 else float("nan")
         hit = first_reach(f, s, c, args.reach)
         if hit is None:
             print(f"| {label} | {fps:.0f} | not reached by {f[-1]:,.0f} frames ({run}) | | | |")
             continue
-        base = hit if base is None else base
-        rel = f"{hit[1] / base[1]:.2f}x the time, {hit[0] / base[0]:.2f}x the frames"
+        rel = (
+            f"{hit[1] / base[1]:.2f}x the time, {hit[0] / base[0]:.2f}x the frames"
+            if base is not None
+            else "the first run did not reach it"
+        )
         print(
             f"| {label} | {fps:.0f} | batch at {hit[0]:,.0f} | {hit[0] / 1e3:,.0f}k | "
             f"{hit[1] / 60:.1f} min | {rel} |"

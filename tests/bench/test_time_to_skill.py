@@ -67,3 +67,13 @@ def test_the_curve_averages_the_last_100_episodes_across_batches(tmp_path):
     frames, seconds, curve = bench.training_curve(run, "train/episode_length")
     assert list(frames) == [1000, 2000, 3000] and list(seconds) == [10, 20, 30]
     assert list(curve) == [10, 20, 40]
+
+
+def test_without_a_first_run_reaching_the_level_no_ratio_is_made_up(tmp_path, capsys):
+    bench = _load("time_to_skill")
+    never = _run(tmp_path / "never", fps=100.0, lengths=[20, 30])
+    fast = _run(tmp_path / "fast", fps=500.0, lengths=[20, 105])
+    bench.main([str(never), str(fast), "--out", str(tmp_path / "fig.png")])
+    assert "| fast | 500 | batch at 2,000 | 2k | 0.1 min | the first run did not reach it |" in (
+        capsys.readouterr().out
+    )
