@@ -113,11 +113,14 @@ def window_mean(
     return float(np.interp(np.linspace(lo, hi, 101), frames, values).mean())
 
 
-def training_curves(metrics: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Our training episode length and solved fraction over the last 100 episodes."""
+def training_curves(
+    metrics: dict, keys: tuple[str, ...] = ("train/episode_length", "train/solved_fraction")
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Our per-batch training means ``keys`` (by default episode length and solved fraction)
+    over the last 100 episodes."""
     frames, counts = metrics["train/episodes"]
     out = {}
-    for key in ("train/episode_length", "train/solved_fraction"):
+    for key in keys:
         f, v = metrics[key]
         if not np.array_equal(f, frames):  # batches without finished episodes log no means
             keep = np.isin(frames, f)

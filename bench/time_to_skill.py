@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baoding_vs_reference import WALL_TIME, episode_window_mean, pyplot, read_run, save  # noqa: E402
+from baoding_vs_reference import WALL_TIME, pyplot, read_run, save, training_curves  # noqa: E402
 
 MILESTONES = (100_000, 200_000, 400_000, 800_000, 1_200_000, 1_600_000)
 
@@ -34,11 +34,8 @@ def training_curve(run: Path, metric: str) -> tuple[np.ndarray, np.ndarray, np.n
     metrics = read_run(run)
     if metric not in metrics:
         sys.exit(f"error: {run} logged no {metric!r}")
-    frames, counts = metrics["train/episodes"]
-    f, v = metrics[metric]
-    keep = np.isin(frames, f)  # batches without finished episodes log no means
-    seconds = np.interp(f, *metrics[WALL_TIME])
-    return f, seconds, episode_window_mean(counts[keep], v)
+    f, curve = training_curves(metrics, (metric,))[metric]
+    return f, np.interp(f, *metrics[WALL_TIME]), curve
 
 
 def first_reach(frames: np.ndarray, seconds: np.ndarray, curve: np.ndarray, level: float):
