@@ -62,16 +62,20 @@ class RunResult:
 
 def final_task_curve(run: Path, metric: str, last_stage: int) -> list[tuple[int, float]]:
     """``eval/final/<metric>`` while an earlier stage trained, ``eval/<metric>`` while the last
-    stage did (its evaluations are then on the final task)."""
+    stage did (its evaluations are then on the final task).
+
+    The evaluation that promotes into the last stage is logged at the last stage's first frame
+    but ran on the stage before, so only ``eval/<metric>`` rows after that frame count.
+    """
     from curriculum_rl.train.run_dir import read_metrics
 
     series = read_metrics(run / "metrics.csv")
-    stage_at = dict(series.get("curriculum/stage", []))
     points = dict(series.get(f"eval/final/{metric}", []))
-    for frames, value in series.get(f"eval/{metric}", []):
-        stage = stage_at.get(frames)
-        if stage is not None and int(stage) == last_stage:
-            points[frames] = value
+    entered = [int(row["start_frame"]) for row in _timeline(run) if int(row["index"]) == last_stage]
+    if entered:
+        for frames, value in series.get(f"eval/{metric}", []):
+            if frames > entered[0]:
+                points[frames] = value
     return sorted(points.items())
 
 
@@ -242,7 +246,7 @@ def plot(
     ax.set_xticks(range(len(order)), order)
     ax.set_xlabel("curriculum")
     ax.set_ylabel(f"final-task {metric.replace('_', ' ')}")
-    ax.set_title(f"{task}, final task {final}\n{budget}, {seeds} seeds", fontsize=10)
+    ax.set_title(f"{task}, final task: {final}\n{budget}, {seeds} seeds", fontsize=10)
     ax.set_ylim(bottom=0)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
@@ -277,6 +281,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--order", default=None, help="curricula left to right, comma-separated (default: seen)"
     )
+    parser.add_argument(
+        "--title",
+        default=None,
+        help="the final task as the figure names it (default: its stage name in the first run)",
+    )
     args = parser.parse_args(argv)
     start = time.perf_counter()
     runs = find_runs(args.paths)
@@ -292,7 +301,7 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(f"error: --order lacks curricula {sorted(missing)}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_table(results, metric, args.out.with_suffix(".csv"), args.reach)
-    plot(results, order, task, final, metric, args.out)
+    plot(results, order, task, args.title or final, metric, args.out)
     for name in order:
         values = [r.metric for r in results if r.curriculum == name]
         mean = float(np.mean(values)) if values else math.nan

@@ -88,6 +88,33 @@ def test_the_final_task_curve_joins_final_task_evals_of_earlier_stages_and_last_
     assert len(none) == 2
 
 
+def test_the_eval_that_promotes_into_the_last_stage_is_not_a_final_task_point(tmp_path):
+    # The eval that promotes stage 1 ran on stage 1 but is logged at stage 2's first frame
+    # (1600), beside curriculum/stage = 2: the curve must not take it for a final-task point.
+    bench = _load_bench()
+    run = tmp_path / "run"
+    run.mkdir()
+    rows = [
+        (800, "eval/solved_fraction", 0.9),
+        (800, "curriculum/stage", 1),
+        (1600, "eval/solved_fraction", 0.8),  # the promoting eval, on stage 1
+        (1600, "curriculum/stage", 2),
+        (2400, "eval/solved_fraction", 0.3),
+        (2400, "curriculum/stage", 2),
+    ]
+    (run / "metrics.csv").write_text(
+        "frames,wall_time_s,metric,value\n"
+        + "".join(f"{f},{f / 100},{k},{v}\n" for f, k, v in rows)
+    )
+    (run / "timeline.csv").write_text(
+        "index,name,start_frame,end_frame,reason,metric,value,handoff,handoff_frame,handoff_value\n"
+        "0,a,0,800,,,,,,\n1,b,800,1600,,,,,,\n2,c,1600,,,,,,,\n"
+    )
+    assert bench.final_task_curve(run, "solved_fraction", last_stage=2) == [(2400, 0.3)]
+    # A run that never entered the last stage has no final-task point without eval/final/.
+    assert bench.final_task_curve(run, "solved_fraction", last_stage=3) == []
+
+
 def test_reach_lists_the_first_frame_of_each_run_at_the_level(grid, tmp_path):
     bench = _load_bench()
     assert bench.first_reached([(800, 0.1), (1600, 0.5), (2400, 0.9)], 0.5) == 1600
