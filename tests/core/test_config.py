@@ -175,6 +175,7 @@ def test_curriculum_params_are_the_generators_defaults_and_default_leaves_them_e
         "window": 2,
         "min_frames": 0,
         "max_frames": None,
+        "distance_weight": 1.0,
     }
     params = compose(["task=pointmass", "curriculum=distance", "curriculum.params.window=5"])
     assert params.curriculum.params.window == 5 and params.curriculum.params.threshold == 0.6

@@ -15,6 +15,7 @@ def distance(
     window: int = 2,
     min_frames: int = 0,
     max_frames: int | None = None,
+    distance_weight: float = 1.0,
 ) -> list[Stage]:
     """One stage per target distance; promote on the eval solved fraction.
 
@@ -25,12 +26,13 @@ def distance(
         window: evaluations averaged.
         min_frames: frames a stage trains before it can be promoted.
         max_frames: frame budget after which a stage is promoted anyway (``None``: no limit).
+        distance_weight: weight of the dense distance reward in every stage (0: sparse).
     """
     promotion = PromotionDefaults("eval/solved_fraction", threshold, window, min_frames, max_frames)
     entries = [
         {
             "name": f"distance_{d:g}",
-            "params": {"target_distance": float(d)},
+            "params": {"target_distance": float(d), "distance_weight": float(distance_weight)},
             **({"promote": {"threshold": final_threshold}} if i == len(distances) - 1 else {}),
         }
         for i, d in enumerate(distances)
@@ -57,6 +59,13 @@ def budget(
     return stages_from_entries(entries, PointMassParams(), PromotionDefaults())
 
 
-def none(distance: float = 1.0) -> list[Stage]:
-    """No curriculum: the far target from the start."""
-    return single_stage("final", PointMassParams(target_distance=distance))
+def none(distance: float = 1.0, distance_weight: float = 1.0) -> list[Stage]:
+    """No curriculum: the far target from the start.
+
+    Args:
+        distance: the target distance (m).
+        distance_weight: weight of the dense distance reward (0: sparse), as in ``distance``.
+    """
+    return single_stage(
+        "final", PointMassParams(target_distance=distance, distance_weight=distance_weight)
+    )

@@ -2,10 +2,11 @@
 
 A 2-D point with force control and viscous damping starts at the origin; a target appears at
 ``target_distance`` in a random direction. The observation is the point's position and velocity
-and the target's offset; the reward is the negative distance plus a bonus inside the success
-radius. ``solved_fraction`` is the fraction of the episode's steps spent inside that radius
-(counting all ``episode_steps``, as Baoding's Equation 1 does), so far targets are harder: the
-point must cross more distance first, and overshoot is easier.
+and the target's offset; the reward is the negative distance (weighted by ``distance_weight``;
+0 makes the task sparse) plus a bonus inside the success radius. ``solved_fraction`` is the
+fraction of the episode's steps spent inside that radius (counting all ``episode_steps``, as
+Baoding's Equation 1 does), so far targets are harder: the point must cross more distance
+first, and overshoot is easier.
 
 For rollout datasets (``curriculum_rl.analysis``) the env is a ``RecordableEnv``:
 :meth:`PointMassEnv.step_record` gives ``qpos`` (position), ``qvel`` (velocity), ``ctrl`` (the
@@ -33,6 +34,9 @@ class PointMassParams:
     success_radius: float = 0.1
     # Reward bonus per solved step.
     solved_bonus: float = 1.0
+    # Weight of the dense ``-distance`` reward term; 0 leaves only the bonus (a sparse task,
+    # where a far target is found by chance only rarely: what curricula are for).
+    distance_weight: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,7 @@ class PointMassEnv:
         self.last_solved = np.zeros(n)
         self.radius = np.full(n, self._pending.success_radius)
         self.bonus = np.full(n, self._pending.solved_bonus)
+        self.distance_weight = np.full(n, self._pending.distance_weight)
         self.steps = np.zeros(n, dtype=np.int64)
         self.ret = np.zeros(n)
         self.solved_steps = np.zeros(n)
@@ -98,6 +103,7 @@ class PointMassEnv:
         self.vel[idx] = 0.0
         self.radius[idx] = p.success_radius
         self.bonus[idx] = p.solved_bonus
+        self.distance_weight[idx] = p.distance_weight
         self.steps[idx] = 0
         self.ret[idx] = 0.0
         self.solved_steps[idx] = 0.0
@@ -110,7 +116,7 @@ class PointMassEnv:
         self.pos += self.vel * c.dt
         dist = np.linalg.norm(self.target - self.pos, axis=-1)
         solved = dist < self.radius
-        reward = -dist + self.bonus * solved
+        reward = -self.distance_weight * dist + self.bonus * solved
         self.last_ctrl, self.last_distance, self.last_solved = a, dist, self.bonus * solved
         self.steps += 1
         self.ret += reward
@@ -132,7 +138,7 @@ class PointMassEnv:
             "qpos": self.pos.copy(),
             "qvel": self.vel.copy(),
             "ctrl": self.last_ctrl.copy(),
-            "reward/distance": -self.last_distance,
+            "reward/distance": -self.distance_weight * self.last_distance,
             "reward/solved": self.last_solved.copy(),
         }
 
