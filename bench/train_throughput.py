@@ -29,7 +29,10 @@ Settings: **(a)** the paper's Table 2 (16 envs × 128 steps, minibatch 32 = sequ
 10 epochs, LSTM 256 actor and critic); **(b)** our throughput preset ``algo=throughput``
 (64 envs × 128 steps, minibatches of 8 whole env rows × 128 steps = 1,024 frames, 10 epochs);
 **(f)**, not run by default, the wall-clock preset ``algo=fast`` (64 envs × 32 steps = Table 2's
-2,048-frame batch, minibatches of 16 sequences of 32 steps, 10 epochs).
+2,048-frame batch, minibatches of 16 sequences of 32 steps, 10 epochs); **(a1)**, not run by
+default, (a) with a one-thread update (``algo.update_threads=1``; the default 2 runs the
+critic's loss on a second thread). The update limit is the one-thread raw-PyTorch one in every
+setting, so an update/limit above 1 is what the second thread buys.
 
 Usage::
 
@@ -37,6 +40,7 @@ Usage::
     python bench/train_throughput.py --skip-sb3 --batches 3
     python bench/train_throughput.py --settings b16 b   # what the preset's 64 envs buy
     python bench/train_throughput.py --settings a f --skip-sb3   # algo=fast against Table 2
+    python bench/train_throughput.py --settings a1 a     # one update thread against two
 """
 
 from __future__ import annotations
@@ -85,6 +89,13 @@ SETTINGS["b16"] = {
     **SETTINGS["b"],
     "envs": 16,
     "label": "throughput preset at 16 envs: minibatch 1024 (8 rows x 128), 10 epochs",
+}
+# Not run by default: Table 2 with a one-thread update, as before algo.update_threads=2 (the
+# critic's loss on a second thread beside the actor's, the same gradients) became the default.
+SETTINGS["a1"] = {
+    **SETTINGS["a"],
+    "overrides": ["algo.update_threads=1"],
+    "label": "Table 2, one update thread (algo.update_threads=1)",
 }
 STEPS, EPOCHS = 128, 10
 
@@ -177,6 +188,7 @@ def measure_ours(setting: str, batches: int, workers: int, physics_threads: int)
                 f"total_frames={frames * batches}",
                 f"collector.workers={workers}",
                 f"task.env.physics_threads={physics_threads}",
+                *SETTINGS[setting].get("overrides", []),
             ]
         )
         assert (cfg.collector.workers, cfg.task.env.physics_threads) == (workers, physics_threads)

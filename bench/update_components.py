@@ -9,6 +9,9 @@ observations, 39 actions), in variants that each undo one choice:
 * **one padded call** -- every segment padded to the longest, one call per minibatch;
 * **per-step loop** -- where an episode starts inside a row, the LSTM steps one time step at a
   time (what sb3-contrib's ``RecurrentPPO`` does, the cause of its 37 frames/s update);
+* **critic thread** -- an addition rather than an undone choice, and the trainer's default
+  (``algo.update_threads=2``): the critic's loss forward and backward on a second thread beside
+  the actor's (the other rows run on one);
 * **Adam foreach** / **Adam for-loop** -- PyTorch's default multi-tensor and the per-tensor
   Adam instead of the fused kernel.
 
@@ -17,6 +20,9 @@ geometrically, mean ``--episode-length`` steps, 21 by default as measured in the
 Baoding run). Variants run interleaved for ``--rounds`` rounds of one epoch each (same batch,
 same minibatch order per round); the table gives the median ms per minibatch, the update's
 frames/s at 10 epochs and the time relative to ours. One torch thread (the trainer's default).
+Then one line per minibatch shape (T, B) = (32, 1), (16, 2), (128, 8), (200, 16): a whole
+minibatch step with the critic thread against one thread. The critic thread needs a second core
+that nothing else uses while the update runs; on a loaded machine it measures the contention.
 
 Usage::
 
@@ -59,7 +65,9 @@ PPO_SETTINGS = {
 }
 
 
-def make_batch(mean_length: float, seed: int) -> tuple[TensorDict, RecurrentActor, RecurrentCritic]:
+def make_batch(
+    mean_length: float, seed: int, num_envs: int = NUM_ENVS, steps_per_env: int = STEPS
+) -> tuple[TensorDict, RecurrentActor, RecurrentCritic]:
     """A collected-looking batch: the collection policy run step by step over random
     observations with episode starts, so the stored recurrent states are the true ones."""
     g = torch.Generator().manual_seed(seed)
@@ -68,22 +76,22 @@ def make_batch(mean_length: float, seed: int) -> tuple[TensorDict, RecurrentActo
     critic = RecurrentCritic(norm, OBS, 256, (256, 256))
     policy = CollectorPolicy(actor, critic)
     p_start = 1.0 / mean_length
-    h = {k: torch.zeros(NUM_ENVS, 1, 256) for k in ("actor_h", "actor_c", "critic_h", "critic_c")}
+    h = {k: torch.zeros(num_envs, 1, 256) for k in ("actor_h", "actor_c", "critic_h", "critic_c")}
     steps = []
-    for t in range(STEPS):
-        is_init = torch.rand(NUM_ENVS, 1, generator=g) < p_start
+    for t in range(steps_per_env):
+        is_init = torch.rand(num_envs, 1, generator=g) < p_start
         if t == 0:
             is_init[:] = True
         td = TensorDict(
-            {"observation": torch.randn(NUM_ENVS, OBS, generator=g), "is_init": is_init, **h},
-            batch_size=[NUM_ENVS],
+            {"observation": torch.randn(num_envs, OBS, generator=g), "is_init": is_init, **h},
+            batch_size=[num_envs],
         )
         policy(td)
         h = {k: td.get(("next", k)) for k in h}
         steps.append(td.exclude("next"))
     batch = torch.stack(steps, dim=1)
-    batch.set("advantage", torch.randn(NUM_ENVS, STEPS, 1, generator=g))
-    batch.set("value_target", torch.randn(NUM_ENVS, STEPS, 1, generator=g))
+    batch.set("advantage", torch.randn(num_envs, steps_per_env, 1, generator=g))
+    batch.set("value_target", torch.randn(num_envs, steps_per_env, 1, generator=g))
     return batch, actor, critic
 
 
@@ -114,6 +122,8 @@ def variant(name: str, ppo: PPO) -> Iterator[None]:
             recurrent._CALL_COST = 10**12
         elif name == "per-step loop":
             RecurrentTrunk.sequence = per_step_sequence
+        elif name == "critic thread":
+            ppo.apply_settings({"update_threads": 2})
         elif name in ("Adam foreach", "Adam for-loop"):
             ppo.optimizer = torch.optim.Adam(
                 ppo.parameters,
@@ -125,9 +135,17 @@ def variant(name: str, ppo: PPO) -> Iterator[None]:
     finally:
         recurrent._CALL_COST, ppo.optimizer = cost, optimizer
         RecurrentTrunk.sequence = ORIGINAL_SEQUENCE
+        ppo.apply_settings({"update_threads": 1})
 
 
-VARIANTS = ("ours", "one padded call", "per-step loop", "Adam foreach", "Adam for-loop")
+VARIANTS = (
+    "ours",
+    "critic thread",
+    "one padded call",
+    "per-step loop",
+    "Adam foreach",
+    "Adam for-loop",
+)
 
 
 def time_epoch(update: Callable[[], dict], seed: int) -> tuple[float, int]:
@@ -162,16 +180,48 @@ def run(setting: str, rounds: int, mean_length: float) -> None:
         print(f"    {name:<18}{t * 1e3:>14.1f}{minibatch / (EPOCHS * t):>10.0f}{t / ours:>10.2f}x")
 
 
+SHAPES = ((32, 1), (16, 2), (128, 8), (200, 16))  # (T, B) of a minibatch
+
+
+def thread_ratios(rounds: int, mean_length: float, reps: int = 20) -> None:
+    """One minibatch step (actor and critic forward and backward, gradient clip, Adam) at each
+    minibatch shape, with the critic on a second thread against one thread, interleaved."""
+    print("\ncritic thread (algo.update_threads=2) against one thread, per minibatch step:")
+    for steps, envs in SHAPES:
+        batch, actor, critic = make_batch(mean_length, seed=1, num_envs=envs, steps_per_env=steps)
+        settings = {**PPO_SETTINGS, "minibatch_size": steps * envs, "sequence_length": steps}
+        ppo = PPO(actor, critic, settings)
+        times: dict[int, list[float]] = {1: [], 2: []}
+        for r in range(rounds + 1):
+            for threads in (1, 2):
+                ppo.apply_settings({"update_threads": threads})
+                t = time.perf_counter()
+                for _ in range(reps):
+                    ppo.update(batch)
+                if r:  # round 0 warms up
+                    times[threads].append((time.perf_counter() - t) / reps)
+        one, two = statistics.median(times[1]), statistics.median(times[2])
+        print(
+            f"    critic thread vs one thread at ({steps}, {envs}): {one / two:.2f}x "
+            f"(fwd+bwd, actor+critic; {one * 1e3:.1f} -> {two * 1e3:.1f} ms)"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--settings", nargs="*", default=["a", "b"], choices=list(SETTINGS))
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--episode-length", type=float, default=21.0)
+    parser.add_argument(
+        "--no-shapes", action="store_true", help="skip the per-shape critic-thread ratios"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     started = time.time()
     for setting in args.settings:
         run(setting, args.rounds, args.episode_length)
+    if not args.no_shapes:
+        thread_ratios(args.rounds, args.episode_length)
     print(f"\ntotal {time.time() - started:.0f} s")
 
 

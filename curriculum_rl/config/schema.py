@@ -80,6 +80,11 @@ class AlgoConfig:
     sequence_length: int = 32
     # Normalise advantages per minibatch.
     normalize_advantage: bool = True
+    # Threads of the PPO update: 2 runs the critic's loss and backward on a second thread beside
+    # the actor's (separate networks: bit for bit the same gradients). The update runs while the
+    # env workers and physics threads wait, so their core is free then; 1 for a machine with one
+    # core per job.
+    update_threads: int = 2
     # Running observation normalisation (clipped at obs_clip).
     normalize_observations: bool = True
     # Scale rewards by the running std of the discounted return (clipped at reward_clip).

@@ -74,6 +74,7 @@ RANGES: dict[str, Range] = {
     "algo.reward_clip": POSITIVE,
     "algo.lstm_hidden": POSITIVE_INT,
     "algo.lstm_layers": POSITIVE_INT,
+    "algo.update_threads": Range(1, 2, integer=True),
     "collector.num_envs": POSITIVE_INT,
     "collector.workers": POSITIVE_INT,
     "collector.rollout_length": POSITIVE_INT,

@@ -5,11 +5,18 @@ in the collection policy, so its recurrent state is the true one); the value of 
 observation is one batched critic step from the stored post-step state, which bootstraps
 time-limit truncations correctly. Minibatches are whole sub-trajectories of
 ``sequence_length`` steps, each starting from the recurrent state stored at collection.
+
+With ``update_threads=2`` the critic's loss runs forward and backward on a second thread while
+the actor's runs on the calling one. Actor and critic are separate networks, so the two
+backward passes touch disjoint parameters and give the same gradients as one backward of the
+summed loss; a batch-1 LSTM minibatch is latency-bound on one core, so a second core idle
+during the update (collection waits for it) nearly halves it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import torch
@@ -120,6 +127,9 @@ class PPO:
             log_explained_variance=False,
         )
         self.loss.set_keys(sample_log_prob=LOG_PROB_KEY)
+        # The actor's terms alone, for the two-thread update (built when first needed).
+        self._actor_loss: ClipPPOLoss | None = None
+        self._critic_thread: ThreadPoolExecutor | None = None
         self.gae = GAE(
             gamma=float(settings["gamma"]),
             lmbda=float(settings["gae_lambda"]),
@@ -138,8 +148,23 @@ class PPO:
         s = self.settings
         for group in self.optimizer.param_groups:
             group["lr"] = float(s["lr"])
-        self.loss.clip_epsilon.fill_(float(s["clip_epsilon"]))
-        self.loss.entropy_coeff.fill_(float(s["entropy_coeff"]))
+        threads = int(s.get("update_threads", 1))
+        if threads not in (1, 2):
+            raise ConfigError(f"algo.update_threads={threads}; choices: 1, 2")
+        if threads == 2 and self._actor_loss is None:
+            self._actor_loss = ClipPPOLoss(
+                loss_actor(self.actor),
+                None,
+                entropy_coeff=float(s["entropy_coeff"]),
+                normalize_advantage=bool(s.get("normalize_advantage", True)),
+                functional=False,
+            )
+            self._actor_loss.set_keys(sample_log_prob=LOG_PROB_KEY)
+            self._critic_thread = ThreadPoolExecutor(1, thread_name_prefix="ppo-critic")
+        for loss in (self.loss, self._actor_loss):
+            if loss is not None:
+                loss.clip_epsilon.fill_(float(s["clip_epsilon"]))
+                loss.entropy_coeff.fill_(float(s["entropy_coeff"]))
         self.loss.critic_coeff.fill_(float(s["critic_coeff"]))
         self.gae.gamma.fill_(float(s["gamma"]))
         self.gae.lmbda.fill_(float(s["gae_lambda"]))
@@ -177,13 +202,7 @@ class PPO:
             order = torch.randperm(chunks.shape[0], device=chunks.device)
             for start in range(0, chunks.shape[0] - per_mb + 1, per_mb):
                 minibatch = chunks[order[start : start + per_mb]]
-                out = self.loss(minibatch)
-                total = sum(out[k] for k in _LOSS_TERMS)
-                if not torch.isfinite(total):
-                    terms = ", ".join(f"{k}={out[k].item():.4g}" for k in _LOSS_TERMS)
-                    raise TrainingDivergedError(f"non-finite PPO loss ({terms})")
-                self.optimizer.zero_grad(set_to_none=True)
-                total.backward()
+                out = self._gradients(minibatch)
                 grad_norm = torch.nn.utils.clip_grad_norm_(
                     self.parameters, float(s["max_grad_norm"])
                 )
@@ -203,6 +222,50 @@ class PPO:
         stats["train/action_std"] = float(self.actor.head.log_std.detach().exp().mean())
         stats["train/lr"] = float(s["lr"])
         return stats
+
+    def _gradients(self, minibatch: TensorDictBase) -> TensorDictBase:
+        """The loss terms of one minibatch, their gradients left in the parameters' ``.grad``."""
+        self.optimizer.zero_grad(set_to_none=True)
+        if int(self.settings.get("update_threads", 1)) == 1 or self._actor_loss is None:
+            out = self.loss(minibatch)
+            total = self._checked_total(out)
+            total.backward()
+            return out
+        # The critic's job gets its own shallow copy: the critic network writes its values
+        # into the tensordict it is given.
+        critic_job = self._critic_thread.submit(self._critic_gradients, minibatch.clone(False))
+        try:
+            out = self._actor_loss(minibatch)
+            actor_total = out["loss_objective"] + out["loss_entropy"]
+            if torch.isfinite(actor_total):
+                actor_total.backward()
+        finally:
+            loss_critic = critic_job.result()
+        out.set("loss_critic", loss_critic)
+        self._checked_total(out)
+        return out
+
+    def _critic_gradients(self, minibatch: TensorDictBase) -> torch.Tensor:
+        # loss_critic is ClipPPOLoss's own critic term (critic_coeff included); its forward
+        # reduces it by the mean, as here.
+        loss_critic = self.loss.loss_critic(minibatch)[0].mean()
+        if torch.isfinite(loss_critic):
+            loss_critic.backward()
+        return loss_critic.detach()
+
+    @staticmethod
+    def _checked_total(out: TensorDictBase) -> torch.Tensor:
+        total = sum(out[k] for k in _LOSS_TERMS)
+        if not torch.isfinite(total):
+            terms = ", ".join(f"{k}={out[k].item():.4g}" for k in _LOSS_TERMS)
+            raise TrainingDivergedError(f"non-finite PPO loss ({terms})")
+        return total
+
+    def close(self) -> None:
+        """Stop the critic's thread, if one was started (a later update starts it again)."""
+        if self._critic_thread is not None:
+            self._critic_thread.shutdown()
+            self._critic_thread = ThreadPoolExecutor(1, thread_name_prefix="ppo-critic")
 
     def state_dict(self) -> dict[str, Any]:
         """Optimizer state (settings are re-derived from the curriculum on resume)."""

@@ -461,6 +461,8 @@ class Trainer:
         return f"stage {self.curriculum.index} {stage.name} | {progress}"
 
     def _shutdown(self) -> None:
+        if getattr(self, "ppo", None) is not None:
+            self.ppo.close()
         if self._collector is not None:
             self._collector.shutdown()
         if self._evaluator is not None:
