@@ -64,7 +64,8 @@ RANGES: dict[str, Range] = {
     "algo.gae_lambda": DISCOUNT,
     "algo.clip_epsilon": POSITIVE,
     "algo.entropy_coeff": NON_NEGATIVE,
-    "algo.critic_coeff": NON_NEGATIVE,
+    # TorchRL's ClipPPOLoss drops the critic's term at 0 (and PPO then cannot build it).
+    "algo.critic_coeff": POSITIVE,
     "algo.max_grad_norm": POSITIVE,
     "algo.epochs": POSITIVE_INT,
     "algo.steps_per_env": POSITIVE_INT,

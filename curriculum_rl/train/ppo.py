@@ -9,8 +9,9 @@ time-limit truncations correctly. Minibatches are whole sub-trajectories of
 With ``update_threads=2`` the critic's loss runs forward and backward on a second thread while
 the actor's runs on the calling one. Actor and critic are separate networks, so the two
 backward passes touch disjoint parameters and give the same gradients as one backward of the
-summed loss; a batch-1 LSTM minibatch is latency-bound on one core, so a second core idle
-during the update (collection waits for it) nearly halves it.
+summed loss. A small LSTM minibatch is latency-bound on one core, and the second core is idle
+during the update (collection waits for it): 1.3-1.8x per minibatch step, measured in
+``bench/update_components.py``.
 """
 
 from __future__ import annotations

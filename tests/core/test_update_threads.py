@@ -79,3 +79,6 @@ def test_the_run_config_defaults_to_two_and_refuses_other_counts_before_any_work
     assert compose(["task=pointmass"]).algo.update_threads == 2
     with pytest.raises(ConfigError, match=r"algo.update_threads=3 is out of range"):
         validate_config(compose(["task=pointmass", "algo.update_threads=3"]))
+    # At 0 TorchRL's loss has no critic term, which neither update path could train.
+    with pytest.raises(ConfigError, match=r"algo.critic_coeff=0.0 is out of range"):
+        validate_config(compose(["task=pointmass", "algo.critic_coeff=0"]))
