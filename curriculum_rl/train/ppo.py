@@ -128,7 +128,8 @@ class PPO:
             log_explained_variance=False,
         )
         self.loss.set_keys(sample_log_prob=LOG_PROB_KEY)
-        # The actor's terms alone, for the two-thread update (built when first needed).
+        # The actor's terms alone and the critic's thread, for the two-thread update (built
+        # when first needed).
         self._actor_loss: ClipPPOLoss | None = None
         self._critic_thread: ThreadPoolExecutor | None = None
         self.gae = GAE(
@@ -161,7 +162,6 @@ class PPO:
                 functional=False,
             )
             self._actor_loss.set_keys(sample_log_prob=LOG_PROB_KEY)
-            self._critic_thread = ThreadPoolExecutor(1, thread_name_prefix="ppo-critic")
         for loss in (self.loss, self._actor_loss):
             if loss is not None:
                 loss.clip_epsilon.fill_(float(s["clip_epsilon"]))
@@ -232,6 +232,8 @@ class PPO:
             total = self._checked_total(out)
             total.backward()
             return out
+        if self._critic_thread is None:
+            self._critic_thread = ThreadPoolExecutor(1, thread_name_prefix="ppo-critic")
         # The critic's job gets its own shallow copy: the critic network writes its values
         # into the tensordict it is given.
         critic_job = self._critic_thread.submit(self._critic_gradients, minibatch.clone(False))
@@ -266,7 +268,7 @@ class PPO:
         """Stop the critic's thread, if one was started (a later update starts it again)."""
         if self._critic_thread is not None:
             self._critic_thread.shutdown()
-            self._critic_thread = ThreadPoolExecutor(1, thread_name_prefix="ppo-critic")
+            self._critic_thread = None
 
     def state_dict(self) -> dict[str, Any]:
         """Optimizer state (settings are re-derived from the curriculum on resume)."""
