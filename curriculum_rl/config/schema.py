@@ -53,8 +53,13 @@ class CurriculumConfig:
 class AlgoConfig:
     """LSTM-PPO hyperparameters and network sizes (shared by actor and critic)."""
 
-    # Adam learning rate (constant).
+    # Adam learning rate (constant unless target_kl is set; then the highest it adapts to).
     lr: float = 2.55673e-5
+    # Adapt the learning rate to each batch's mean approximate KL (null: a constant rate): /1.5
+    # above 2x this, x1.5 below half of it, within [lr_min, lr].
+    target_kl: float | None = None
+    # The lowest rate target_kl adapts to.
+    lr_min: float = 1.0e-6
     # Adam epsilon (SB3's default for PPO).
     adam_eps: float = 1e-5
     # Discount factor.

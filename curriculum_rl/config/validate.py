@@ -59,6 +59,8 @@ RANGES: dict[str, Range] = {
     "total_frames": POSITIVE_INT,
     "seed": COUNT,
     "algo.lr": POSITIVE,
+    "algo.target_kl": POSITIVE,
+    "algo.lr_min": POSITIVE,
     "algo.adam_eps": POSITIVE,
     "algo.gamma": DISCOUNT,
     "algo.gae_lambda": DISCOUNT,
@@ -148,6 +150,12 @@ def validate_config(cfg: Any) -> None:
                 f"algo.mlp_hidden={list(_get(cfg, 'algo.mlp_hidden'))}: every width must be an "
                 "integer >= 1 ([] for no MLP layers)"
             )
+    lr, lr_min = _get(cfg, "algo.lr"), _get(cfg, "algo.lr_min")
+    if _get(cfg, "algo.target_kl") and lr is not None and lr_min is not None and lr_min > lr:
+        raise ConfigError(
+            f"algo.lr_min={lr_min} is above algo.lr={lr}: with algo.target_kl the rate adapts "
+            "within [lr_min, lr]"
+        )
     envs, workers = _get(cfg, "collector.num_envs"), _get(cfg, "collector.workers")
     if envs is not None and workers is not None and int(envs) % int(workers):
         raise ConfigError(

@@ -12,10 +12,16 @@ backward passes touch disjoint parameters and give the same gradients as one bac
 summed loss. A small LSTM minibatch is latency-bound on one core, and the second core is idle
 during the update (collection waits for it): 1.3-1.8x per minibatch step, measured in
 ``bench/update_components.py``.
+
+With ``target_kl`` set the learning rate adapts after each batch to the batch's mean
+approximate KL (the rule of rl_games' adaptive schedule): divided by 1.5 when the KL exceeded
+twice the target, multiplied by 1.5 when it stayed under half of it, kept within
+``[lr_min, lr]``. The rate in use lives in the optimizer's state, so checkpoints carry it.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
@@ -142,14 +148,17 @@ class PPO:
             self.parameters, lr=float(settings["lr"]), eps=float(settings.get("adam_eps", 1e-5))
         )
         self.settings: dict[str, Any] = {}
+        self._lr_setting: float | None = None  # the configured rate the current one started at
+        self.lr = float(settings["lr"])  # the rate in use (adapted when target_kl is set)
         self.apply_settings(settings)
 
     def apply_settings(self, settings: Mapping[str, Any]) -> None:
         """Use new settings from now on (learning rate, clip, coefficients, batch shapes)."""
         self.settings.update(settings)
         s = self.settings
-        for group in self.optimizer.param_groups:
-            group["lr"] = float(s["lr"])
+        if float(s["lr"]) != self._lr_setting:  # a new configured rate: start there
+            self._lr_setting = self.lr = float(s["lr"])
+        self._set_lr(self.lr)
         threads = int(s.get("update_threads", 1))
         if threads not in (1, 2):
             raise ConfigError(f"algo.update_threads={threads}; choices: 1, 2")
@@ -169,6 +178,22 @@ class PPO:
         self.loss.critic_coeff.fill_(float(s["critic_coeff"]))
         self.gae.gamma.fill_(float(s["gamma"]))
         self.gae.lmbda.fill_(float(s["gae_lambda"]))
+
+    def _set_lr(self, lr: float) -> None:
+        self.lr = lr
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+
+    def _adapt_lr(self, kl: float) -> None:
+        """After a batch: move the rate against the batch's mean approximate KL."""
+        target = self.settings.get("target_kl")
+        if not target or not math.isfinite(kl):
+            return
+        low, high = float(self.settings.get("lr_min", 1e-6)), float(self.settings["lr"])
+        if kl > 2.0 * float(target):
+            self._set_lr(max(self.lr / 1.5, low))
+        elif kl < 0.5 * float(target):
+            self._set_lr(min(self.lr * 1.5, high))
 
     def reset_optimizer(self) -> None:
         """Forget Adam's moment estimates (a transition configured to reset the optimizer)."""
@@ -221,7 +246,8 @@ class PPO:
         )
         stats["train/updates"] = float(count)
         stats["train/action_std"] = float(self.actor.head.log_std.detach().exp().mean())
-        stats["train/lr"] = float(s["lr"])
+        stats["train/lr"] = self.lr  # the rate this batch was trained at
+        self._adapt_lr(stats["train/kl_approx"])
         return stats
 
     def _gradients(self, minibatch: TensorDictBase) -> TensorDictBase:
@@ -275,6 +301,11 @@ class PPO:
         return self.optimizer.state_dict()
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        """Restore the optimizer state, keeping the current settings' learning rate."""
+        """Restore the optimizer state, keeping the current settings' learning rate (with
+        ``target_kl``: the saved, adapted rate, within the current bounds)."""
         self.optimizer.load_state_dict(state)
+        groups = state.get("param_groups") or [{}]
+        if self.settings.get("target_kl") and "lr" in groups[0]:
+            low, high = float(self.settings.get("lr_min", 1e-6)), float(self.settings["lr"])
+            self.lr = min(max(float(groups[0]["lr"]), low), high)
         self.apply_settings(self.settings)
