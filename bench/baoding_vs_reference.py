@@ -14,11 +14,17 @@ Two comparisons, each a figure and a table printed at the reference's milestone 
   continued from the authors' imported step-01 policy with ``init_from=``), frames counted from
   that stage's start, against the reference's step-02 ``eval/score`` / 1000
   (``02_rsi_period_30_tb_eval_score.csv``; the reference loaded a step-01 model there too).
+* ``stages``: every stage of a run on one axis of run frames, with its boundaries, its
+  promotion threshold and the criterion's window mean (both as the run's evaluation events
+  logged them), beside the reference's ``eval/score`` / 1000 of the same SDS step (where
+  ``sds-curves`` has it) drawn from the stage's start; the timeline and each stage's eval means
+  against the reference's over the same frames are printed.
 
 Usage::
 
     python bench/baoding_vs_reference.py stage01 RUN_DIR [--out PNG]
     python bench/baoding_vs_reference.py stage02 RUN_DIR [--stage 02_speed_30_rp] [--out PNG]
+    python bench/baoding_vs_reference.py stages RUN_DIR [--out PNG]
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ from __future__ import annotations
 import argparse
 import csv
 import gzip
+import json
+import re
 import sys
 from pathlib import Path
 
@@ -305,6 +313,132 @@ def stage02(args: argparse.Namespace) -> None:
     )
 
 
+_PROGRESS = re.compile(r"solved_fraction (\S+)/(\S+), window (\d+)/(\d+)")
+
+
+def read_timeline(run: Path) -> list[dict[str, str]]:
+    """A run's ``timeline.csv`` rows (one per stage entered)."""
+    path = run / "timeline.csv"
+    if not path.exists():
+        sys.exit(f"error: {path} not found: pass a run directory")
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def criterion_progress(run: Path) -> dict[str, np.ndarray]:
+    """Per evaluation event of a run: ``frames``, ``stage``, the criterion's ``window_mean``
+    (NaN until its window is full) and ``threshold``, parsed from ``events.jsonl``."""
+    rows = []
+    path = run / "events.jsonl"
+    lines = path.read_text().splitlines() if path.exists() else []
+    for line in lines:
+        event = json.loads(line)
+        match = _PROGRESS.search(str(event.get("progress", "")))
+        if event.get("event") != "evaluation" or match is None:
+            continue
+        mean, threshold, filled, size = match.groups()
+        full = int(filled) >= int(size)
+        rows.append((event["frames"], event["stage"], float(mean) if full else np.nan, threshold))
+    names = ("frames", "stage", "window_mean", "threshold")
+    cols = list(zip(*rows, strict=True)) if rows else [()] * 4
+    return {k: np.array(c, dtype=float) for k, c in zip(names, cols, strict=True)}
+
+
+def reference_eval_curve(curves: Path, stage: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """The reference's ``eval/score`` / 1000 for the SDS step a stage is named after (its
+    ``NN_`` prefix), as ``(frames into the step, score)``; ``None`` where none is stored."""
+    step = stage.split("_", 1)[0]
+    found = sorted(curves.glob(f"{step}_*_tb_eval_score.csv")) if step.isdigit() else []
+    if not found:
+        return None
+    ref = read_reference(found[0])
+    return ref["timesteps"], ref["solved_frac_score/1000"]
+
+
+def stages(args: argparse.Namespace) -> None:
+    plt = pyplot()
+    timeline = read_timeline(args.run)
+    metrics = read_run(args.run)
+    ef, ev = metrics["eval/solved_fraction"]
+    progress = criterion_progress(args.run)
+    last = float(max(ef[-1] if len(ef) else 0.0, metrics[WALL_TIME][0][-1]))
+    print(f"run: {args.run}\n\ntimeline.csv:\n")
+    print("| stage | start frame | end frame | reason | metric | value | hand-off |")
+    print("|---|---|---|---|---|---|---|")
+    for r in timeline:
+        end = f"{float(r['end_frame']):,.0f}" if r["end_frame"] else "(running)"
+        value = f"{float(r['value']):.3f}" if r["value"] else ""
+        print(
+            f"| {r['name']} | {float(r['start_frame']):,.0f} | {end} | {r['reason']} | "
+            f"{r['metric']} | {value} | {r['handoff']} |"
+        )
+    print(
+        "\n| stage | frames in it | evals | ours: first eval, mean of evals | threshold | "
+        "reference over the same frames: first eval, mean |"
+    )
+    print("|---|---|---|---|---|---|")
+    fig, ax = plt.subplots(figsize=(9, 4.6))
+    span = promotion_span(args.run)
+    labelled = False  # the reference's curves carry their legend entries once
+    for k, r in enumerate(timeline):
+        start = float(r["start_frame"])
+        end = float(r["end_frame"]) if r["end_frame"] else last
+        inside = (ef > start) & (ef <= end)
+        v = ev[inside]
+        mine = progress["stage"] == float(r["index"])
+        threshold = progress["threshold"][mine]
+        ref = reference_eval_curve(args.curves, r["name"])
+        ref_text = "(not in sds-curves)"
+        if ref is not None:
+            rf, rv = ref
+            cut = rf <= end - start
+            if cut.any():
+                ref_text = f"{rv[cut][0]:.3f}, {rv[cut].mean():.3f} (to {rf[cut][-1] / 1e3:,.0f}k)"
+            x, y = rf[cut], rv[cut]
+            label = "reference eval/score / 1000 (same step)"
+            first = not labelled
+            labelled = True
+            ax.plot((start + x) / 1e6, y, color="0.7", lw=0.7, label=label if first else None)
+            trailing = [y[(x > f - span) & (x <= f)].mean() for f in x]
+            label = f"reference, mean over the last {span / 1e3:,.0f}k frames"
+            ax.plot(
+                (start + x) / 1e6, trailing, color="0.3", lw=1.4, label=label if first else None
+            )
+        ours = f"{v[0]:.3f}, {v.mean():.3f}" if len(v) else "-"
+        thr = f"{threshold[-1]:.2f}" if len(threshold) else "-"
+        print(f"| {r['name']} | {end - start:,.0f} | {len(v)} | {ours} | {thr} | {ref_text} |")
+        if k:
+            ax.axvline(start / 1e6, color="k", lw=0.8, ls=":")
+        ax.text(
+            start / 1e6,
+            1.01,
+            f" {r['name']}",
+            fontsize=7,
+            va="bottom",
+            transform=ax.get_xaxis_transform(),
+        )
+        if len(threshold):
+            ax.hlines(
+                threshold[-1],
+                start / 1e6,
+                end / 1e6,
+                colors="tab:red",
+                linestyles="--",
+                lw=1.0,
+                label="promotion threshold" if k == 0 else None,
+            )
+    ax.plot(ef / 1e6, ev, "o", ms=3, color="tab:blue", label="eval solved fraction (20 episodes)")
+    pf, pm = progress["frames"], progress["window_mean"]
+    ax.plot(pf / 1e6, pm, "-", color="tab:blue", lw=1.4, label="criterion's window mean (3 evals)")
+    ax.set_xlabel("frames of this run (millions); dotted lines: promotions")
+    ax.set_ylabel("eval solved fraction")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(args.title, pad=16)
+    save(fig, args.out or args.run / "stages_vs_reference.png")
+
+
 def promotion_span(run: Path) -> float:
     """Frames covered by ``PROMOTION_EVALS`` consecutive evaluations of a run (its saved
     ``eval.every_frames``)."""
@@ -325,7 +459,7 @@ def best_span_mean(frames: np.ndarray, values: np.ndarray, span: float) -> float
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="comparison", required=True)
-    for name, fn in (("stage01", stage01), ("stage02", stage02)):
+    for name, fn in (("stage01", stage01), ("stage02", stage02), ("stages", stages)):
         p = sub.add_parser(name)
         p.add_argument("run", type=Path, help="run directory")
         p.add_argument("--curves", type=Path, default=CURVES, help="reference sds-curves folder")
@@ -335,6 +469,10 @@ def main(argv: list[str] | None = None) -> None:
         )
         if name == "stage02":
             p.add_argument("--stage", default="02_speed_30_rp", help="stage name to compare")
+        if name == "stages":
+            p.add_argument(
+                "--title", default="Baoding SDS: evaluations per stage against the reference"
+            )
         p.set_defaults(fn=fn)
     args = parser.parse_args(argv)
     args.fn(args)

@@ -4,6 +4,7 @@ the README's figures stay what the logs say."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import sys
 from pathlib import Path
 
@@ -78,3 +79,49 @@ def test_stage02_compares_the_stage_s_evals_from_its_start(tmp_path, capsys):
     assert "best mean over 154k frames (the span of our promotion window: 3 evals)" in out
     assert "Ours: best mean of 3 consecutive evals n/a (2 evals)" in out  # 150k and 300k
     assert (tmp_path / "fig.png").exists()
+
+
+def test_stages_reads_boundaries_thresholds_and_window_means_from_the_run(tmp_path, capsys):
+    bench = _load_bench()
+    if not (bench.CURVES / "03_rsi_period_25_tb_eval_score.csv").exists():
+        pytest.skip(
+            f"the reference's curves are not at {bench.CURVES} (../shared beside the checkout)"
+        )
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "timeline.csv").write_text(
+        "index,name,start_frame,end_frame,reason,metric,value,handoff,handoff_frame,handoff_value\n"
+        "1,02_speed_30_rp,0,300000,threshold,eval/solved_fraction,0.6,best,300000,0.7\n"
+        "2,03_speed_25_rp,300000,,,,,,,\n"
+    )
+    evals = ((100000, 0.5), (200000, 0.6), (300000, 0.7), (400000, 0.4))
+    rows = ["frames,wall_time_s,metric,value"]
+    rows += [f"{f},1.0,eval/solved_fraction,{v}" for f, v in evals]
+    (run / "metrics.csv").write_text("\n".join(rows) + "\n")
+    progress = (
+        (100000, 1, "solved_fraction 0.5/0.55, window 1/3"),
+        (200000, 1, "solved_fraction 0.55/0.55, window 2/3"),
+        (300000, 1, "solved_fraction 0.6/0.55, window 3/3"),
+        (400000, 2, "solved_fraction 0.4/0.6, window 1/3"),
+    )
+    (run / "events.jsonl").write_text(
+        "\n".join(
+            json.dumps({"event": "evaluation", "frames": f, "stage": s, "progress": p})
+            for f, s, p in progress
+        )
+        + "\n"
+    )
+    got = bench.criterion_progress(run)
+    assert got["threshold"].tolist() == [0.55, 0.55, 0.55, 0.6]
+    # only full windows are the criterion's mean
+    assert np.isnan(got["window_mean"][[0, 1, 3]]).all() and got["window_mean"][2] == 0.6
+    bench.main(["stages", str(run), "--out", str(tmp_path / "fig.png")])
+    out = capsys.readouterr().out
+    assert (
+        "| 02_speed_30_rp | 0 | 300,000 | threshold | eval/solved_fraction | 0.600 | best |" in out
+    )
+    assert "| 03_speed_25_rp | 300,000 | (running) |" in out
+    # stage 02: evals at 100k-300k (mean 0.6), threshold 0.55; stage 03: one eval, 0.6
+    assert "| 02_speed_30_rp | 300,000 | 3 | 0.500, 0.600 | 0.55 |" in out
+    assert "| 03_speed_25_rp | 100,000 | 1 | 0.400, 0.400 | 0.60 |" in out
+    assert (tmp_path / "fig.png").stat().st_size > 20_000
