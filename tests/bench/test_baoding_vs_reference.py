@@ -24,6 +24,25 @@ def _load_bench():
     return module
 
 
+def _eval_run(bench, tmp_path: Path, curve: str, stages: str, evals) -> Path:  # noqa: ANN001
+    """A run directory with ``stages`` as its timeline rows and ``evals`` as (frames, eval
+    solved fraction); skips where the reference's ``curve`` is not beside the checkout."""
+    if not (bench.CURVES / curve).exists():
+        pytest.skip(
+            f"the reference's curves are not at {bench.CURVES} (../shared beside the checkout)"
+        )
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "timeline.csv").write_text(
+        "index,name,start_frame,end_frame,reason,metric,value,handoff,handoff_frame,handoff_value\n"
+        + stages
+    )
+    rows = ["frames,wall_time_s,metric,value"]
+    rows += [f"{f},1.0,eval/solved_fraction,{v}" for f, v in evals]
+    (run / "metrics.csv").write_text("\n".join(rows) + "\n")
+    return run
+
+
 def test_the_window_mean_is_cut_at_the_run_end_on_both_curves():
     bench = _load_bench()
     frames = np.array([0.0, 100.0, 200.0])
@@ -56,20 +75,13 @@ def test_best_span_mean_takes_every_window_of_the_span():
 
 def test_stage02_compares_the_stage_s_evals_from_its_start(tmp_path, capsys):
     bench = _load_bench()
-    if not (bench.CURVES / "02_rsi_period_30_tb_eval_score.csv").exists():
-        pytest.skip(
-            f"the reference's curves are not at {bench.CURVES} (../shared beside the checkout)"
-        )
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "timeline.csv").write_text(
-        "index,name,start_frame,end_frame,reason,metric,value,handoff,handoff_frame,handoff_value\n"
-        "0,01_hold,0,100000,,,,,,\n1,02_speed_30_rp,100000,,,,,,,\n"
+    run = _eval_run(
+        bench,
+        tmp_path,
+        "02_rsi_period_30_tb_eval_score.csv",
+        "0,01_hold,0,100000,,,,,,\n1,02_speed_30_rp,100000,,,,,,,\n",
+        ((50000, 0.1), (150000, 0.5), (300000, 0.7)),
     )
-    rows = ["frames,wall_time_s,metric,value"]
-    rows += [f"{f},1.0,eval/solved_fraction,{v}" for f, v in ((50000, 0.1), (150000, 0.5))]
-    rows += [f"{f},1.0,eval/solved_fraction,{v}" for f, v in ((300000, 0.7),)]
-    (run / "metrics.csv").write_text("\n".join(rows) + "\n")
     bench.main(["stage02", str(run), "--out", str(tmp_path / "fig.png")])
     out = capsys.readouterr().out
     # stage 02 starts at 100k: its evals are at 50k (0.5) and 200k (0.7) frames into it
@@ -83,21 +95,14 @@ def test_stage02_compares_the_stage_s_evals_from_its_start(tmp_path, capsys):
 
 def test_stages_reads_boundaries_thresholds_and_window_means_from_the_run(tmp_path, capsys):
     bench = _load_bench()
-    if not (bench.CURVES / "03_rsi_period_25_tb_eval_score.csv").exists():
-        pytest.skip(
-            f"the reference's curves are not at {bench.CURVES} (../shared beside the checkout)"
-        )
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "timeline.csv").write_text(
-        "index,name,start_frame,end_frame,reason,metric,value,handoff,handoff_frame,handoff_value\n"
+    run = _eval_run(
+        bench,
+        tmp_path,
+        "03_rsi_period_25_tb_eval_score.csv",
         "1,02_speed_30_rp,0,300000,threshold,eval/solved_fraction,0.6,best,300000,0.7\n"
-        "2,03_speed_25_rp,300000,,,,,,,\n"
+        "2,03_speed_25_rp,300000,,,,,,,\n",
+        ((100000, 0.5), (200000, 0.6), (300000, 0.7), (400000, 0.4)),
     )
-    evals = ((100000, 0.5), (200000, 0.6), (300000, 0.7), (400000, 0.4))
-    rows = ["frames,wall_time_s,metric,value"]
-    rows += [f"{f},1.0,eval/solved_fraction,{v}" for f, v in evals]
-    (run / "metrics.csv").write_text("\n".join(rows) + "\n")
     progress = (
         (100000, 1, "solved_fraction 0.5/0.55, window 1/3"),
         (200000, 1, "solved_fraction 0.55/0.55, window 2/3"),
