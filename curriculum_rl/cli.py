@@ -24,7 +24,7 @@ from typing import Any
 
 from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.config.overrides import check_override_keys, open_subtrees
-from curriculum_rl.registry import BrokenPluginError, TaskNotFoundError, list_tasks, load_task
+from curriculum_rl.registry import BrokenPluginError, TaskNotFoundError, load_installed, load_task
 
 # Errors that are the user's to fix: one line, no traceback, exit code 2.
 _USER_ERRORS = (ConfigError, TaskNotFoundError, BrokenPluginError)
@@ -32,11 +32,9 @@ _USER_ERRORS = (ConfigError, TaskNotFoundError, BrokenPluginError)
 
 def print_tasks() -> None:
     """Print the installed tasks with their curricula."""
-    for name in list_tasks():
-        try:
-            plugin = load_task(name)
-        except BrokenPluginError as exc:
-            print(f"{name}: BROKEN — {exc}")
+    for name, plugin in load_installed().items():
+        if isinstance(plugin, BrokenPluginError):
+            print(f"{name}: BROKEN — {plugin}")
             continue
         print(f"{name}: {plugin.description}")
         print(

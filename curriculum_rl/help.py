@@ -6,7 +6,7 @@ import dataclasses
 import inspect
 from importlib import resources
 
-from curriculum_rl.registry import BrokenPluginError, TaskPlugin, list_tasks, load_task
+from curriculum_rl.registry import BrokenPluginError, TaskPlugin, load_installed, load_task
 
 _GROUPS = ("algo", "collector", "eval", "logger", "checkpoint")
 _EXAMPLES = (
@@ -30,13 +30,10 @@ def group_choices(group: str) -> list[str]:
 
 
 def _plugins() -> list[tuple[str, TaskPlugin | None, str]]:
-    out = []
-    for name in list_tasks():
-        try:
-            out.append((name, load_task(name), ""))
-        except BrokenPluginError as exc:
-            out.append((name, None, str(exc)))
-    return out
+    return [
+        (name, None, str(p)) if isinstance(p, BrokenPluginError) else (name, p, "")
+        for name, p in load_installed().items()
+    ]
 
 
 def general_help() -> str:
