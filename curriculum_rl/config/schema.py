@@ -85,6 +85,9 @@ class AlgoConfig:
     sequence_length: int = 32
     # Normalise advantages per minibatch.
     normalize_advantage: bool = True
+    # What one advantage normalisation covers: `minibatch` (all its frames) or `sequence` (each
+    # sub-trajectory on its own, as in a minibatch of one sequence, Table 2's 32 frames).
+    advantage_norm: str = "minibatch"
     # Threads of the PPO update: 2 runs the critic's loss and backward on a second thread beside
     # the actor's (separate networks: bit for bit the same gradients). The update runs while the
     # env workers and physics threads wait, so their core is free then; 1 for a machine with one

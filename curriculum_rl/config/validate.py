@@ -18,11 +18,13 @@ from typing import Any
 from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.curriculum.transition import HANDOFFS
 
+ADVANTAGE_NORMS = ("minibatch", "sequence")
 CHOICES: dict[str, tuple[str, ...]] = {
     "mode": ("train", "show", "eval"),
     "logger.backend": ("csv", "tensorboard", "wandb", "mlflow"),
     "curriculum.after_last": ("continue", "stop"),
     "curriculum.handoff": HANDOFFS,
+    "algo.advantage_norm": ADVANTAGE_NORMS,
 }
 
 

@@ -32,6 +32,7 @@ from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
 from curriculum_rl.config.errors import ConfigError
+from curriculum_rl.config.validate import ADVANTAGE_NORMS
 from curriculum_rl.models.policy import LOG_PROB_KEY, SequenceCritic, loss_actor
 from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic
 
@@ -108,6 +109,16 @@ def explained_variance(predicted: torch.Tensor, target: torch.Tensor) -> float:
     return float(1.0 - (target - predicted).var(correction=0) / total)
 
 
+def _norm_exclude_dims(settings: Mapping[str, Any]) -> tuple[int, ...]:
+    """TorchRL's dims left out of the advantage statistics: none for ``minibatch``; the sequence
+    dim of a ``[sequences, steps]`` minibatch for ``sequence`` (each sub-trajectory standardised
+    on its own, as a minibatch of one sequence is)."""
+    scope = str(settings.get("advantage_norm", "minibatch"))
+    if scope not in ADVANTAGE_NORMS:
+        raise ConfigError(f"algo.advantage_norm={scope!r}; choices: {', '.join(ADVANTAGE_NORMS)}")
+    return (0,) if scope == "sequence" else ()
+
+
 class PPO:
     """LSTM-PPO updates with settings that stages may change (see ``Stage.algo``).
 
@@ -129,6 +140,7 @@ class PPO:
             critic_coeff=float(settings["critic_coeff"]),
             loss_critic_type="l2",
             normalize_advantage=bool(settings.get("normalize_advantage", True)),
+            normalize_advantage_exclude_dims=_norm_exclude_dims(settings),
             functional=False,
             # TorchRL takes the variance over dim 0 only: degenerate for [1, T] minibatches.
             log_explained_variance=False,
@@ -168,11 +180,14 @@ class PPO:
                 None,
                 entropy_coeff=float(s["entropy_coeff"]),
                 normalize_advantage=bool(s.get("normalize_advantage", True)),
+                normalize_advantage_exclude_dims=_norm_exclude_dims(s),
                 functional=False,
             )
             self._actor_loss.set_keys(sample_log_prob=LOG_PROB_KEY)
         for loss in (self.loss, self._actor_loss):
             if loss is not None:
+                loss.normalize_advantage = bool(s.get("normalize_advantage", True))
+                loss.normalize_advantage_exclude_dims = _norm_exclude_dims(s)
                 loss.clip_epsilon.fill_(float(s["clip_epsilon"]))
                 loss.entropy_coeff.fill_(float(s["entropy_coeff"]))
         self.loss.critic_coeff.fill_(float(s["critic_coeff"]))
