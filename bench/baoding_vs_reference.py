@@ -329,15 +329,23 @@ def criterion_progress(run: Path) -> dict[str, np.ndarray]:
     """Per evaluation event of a run: ``frames``, ``stage``, the criterion's ``window_mean``
     (NaN until its window is full) and ``threshold``, parsed from ``events.jsonl``."""
     rows = []
+    thresholds: dict[int, float] = {}
     path = run / "events.jsonl"
     lines = path.read_text().splitlines() if path.exists() else []
     for line in lines:
         event = json.loads(line)
+        if event.get("event") == "stage_end" and event.get("value") is not None:
+            # The promoting evaluation's event comes after the transition (with the next
+            # stage's empty window): its window mean is the stage end's value.
+            stage = event["stage"]
+            rows.append((event["frames"], stage, event["value"], thresholds.get(stage, np.nan)))
+            continue
         match = _PROGRESS.search(str(event.get("progress", "")))
         if event.get("event") != "evaluation" or match is None:
             continue
         mean, threshold, filled, size = match.groups()
         full = int(filled) >= int(size)
+        thresholds[event["stage"]] = float(threshold)
         rows.append((event["frames"], event["stage"], float(mean) if full else np.nan, threshold))
     names = ("frames", "stage", "window_mean", "threshold")
     cols = list(zip(*rows, strict=True)) if rows else [()] * 4
@@ -427,7 +435,9 @@ def stages(args: argparse.Namespace) -> None:
                 lw=1.0,
                 label="promotion threshold" if k == 0 else None,
             )
-    ax.plot(ef / 1e6, ev, "o", ms=3, color="tab:blue", label="eval solved fraction (20 episodes)")
+    episodes = eval_config(args.run).get("episodes", "?")
+    label = f"eval solved fraction ({episodes} episodes)"
+    ax.plot(ef / 1e6, ev, "o", ms=3, color="tab:blue", label=label)
     pf, pm = progress["frames"], progress["window_mean"]
     ax.plot(pf / 1e6, pm, "-", color="tab:blue", lw=1.4, label="criterion's window mean (3 evals)")
     ax.set_xlabel("frames of this run (millions); dotted lines: promotions")
@@ -439,15 +449,19 @@ def stages(args: argparse.Namespace) -> None:
     save(fig, args.out or args.run / "stages_vs_reference.png")
 
 
+def eval_config(run: Path) -> dict:
+    """The ``eval`` settings of a run's saved ``config.yaml`` (empty without one)."""
+    import yaml
+
+    path = run / "config.yaml"
+    config = yaml.safe_load(path.read_text()) if path.exists() else {}
+    return config.get("eval") or {}
+
+
 def promotion_span(run: Path) -> float:
     """Frames covered by ``PROMOTION_EVALS`` consecutive evaluations of a run (its saved
     ``eval.every_frames``)."""
-    import yaml
-
-    config = (
-        yaml.safe_load((run / "config.yaml").read_text()) if (run / "config.yaml").exists() else {}
-    )
-    every = float((config.get("eval") or {}).get("every_frames") or DEFAULT_EVAL_EVERY)
+    every = float(eval_config(run).get("every_frames") or DEFAULT_EVAL_EVERY)
     return PROMOTION_EVALS * every
 
 

@@ -106,20 +106,19 @@ def test_stages_reads_boundaries_thresholds_and_window_means_from_the_run(tmp_pa
     progress = (
         (100000, 1, "solved_fraction 0.5/0.55, window 1/3"),
         (200000, 1, "solved_fraction 0.55/0.55, window 2/3"),
-        (300000, 1, "solved_fraction 0.6/0.55, window 3/3"),
+        (300000, 2, "solved_fraction -/0.6, window 0/3"),  # logged after the promotion
         (400000, 2, "solved_fraction 0.4/0.6, window 1/3"),
     )
-    (run / "events.jsonl").write_text(
-        "\n".join(
-            json.dumps({"event": "evaluation", "frames": f, "stage": s, "progress": p})
-            for f, s, p in progress
-        )
-        + "\n"
-    )
+    events = [
+        {"event": "evaluation", "frames": f, "stage": s, "progress": p} for f, s, p in progress
+    ]
+    events.insert(2, {"event": "stage_end", "frames": 300000, "stage": 1, "value": 0.6})
+    (run / "events.jsonl").write_text("\n".join(json.dumps(e) for e in events) + "\n")
     got = bench.criterion_progress(run)
-    assert got["threshold"].tolist() == [0.55, 0.55, 0.55, 0.6]
-    # only full windows are the criterion's mean
-    assert np.isnan(got["window_mean"][[0, 1, 3]]).all() and got["window_mean"][2] == 0.6
+    assert got["stage"].tolist() == [1, 1, 1, 2, 2]
+    assert got["threshold"].tolist() == [0.55, 0.55, 0.55, 0.6, 0.6]
+    # only full windows are the criterion's mean; the promoting one is the stage end's value
+    assert np.isnan(got["window_mean"][[0, 1, 3, 4]]).all() and got["window_mean"][2] == 0.6
     bench.main(["stages", str(run), "--out", str(tmp_path / "fig.png")])
     out = capsys.readouterr().out
     assert (
