@@ -29,7 +29,7 @@ Settings: **(a)** the paper's Table 2 (16 envs × 128 steps, minibatch 32 = sequ
 10 epochs, LSTM 256 actor and critic); **(b)** our throughput preset ``algo=throughput``
 (64 envs × 128 steps, minibatches of 8 whole env rows × 128 steps = 1,024 frames, 10 epochs);
 **(f)**, not run by default, the wall-clock preset ``algo=fast`` (64 envs × 32 steps = Table 2's
-2,048-frame batch, minibatches of 16 sequences of 32 steps, 10 epochs); **(a1)**, not run by
+2,048-frame batch, minibatches of 16 sequences of 32 steps, 5 epochs); **(a1)**, not run by
 default, (a) with a one-thread update (``algo.update_threads=1``; the default 2 runs the
 critic's loss on a second thread). The update limit is the one-thread raw-PyTorch one in every
 setting, so an update/limit above 1 is what the second thread buys.
@@ -82,7 +82,8 @@ SETTINGS["f"] = {
     "envs": 64,
     "steps": 32,
     "lr": 2.0e-4,
-    "label": "fast preset: 64 envs x 32 steps, minibatch 512 (16 x 32), 10 epochs",
+    "epochs": 5,
+    "label": "fast preset: 64 envs x 32 steps, minibatch 512 (16 x 32), 5 epochs",
 }
 # Not run by default: the preset at Table 2's 16 envs, to show what its env count buys.
 SETTINGS["b16"] = {
@@ -184,7 +185,7 @@ def measure_ours(setting: str, batches: int, workers: int, physics_threads: int)
                 f"collector.num_envs={num_envs}",
                 f"algo.steps_per_env={steps}",
                 f"collector.rollout_length={steps}",
-                f"algo.epochs={EPOCHS}",
+                f"algo.epochs={SETTINGS[setting].get('epochs', EPOCHS)}",
                 f"total_frames={frames * batches}",
                 f"collector.workers={workers}",
                 f"task.env.physics_threads={physics_threads}",
@@ -245,7 +246,7 @@ def measure_sb3(setting: str, batches: int, physics_threads: int) -> None:
         venv,
         n_steps=s.get("steps", STEPS),
         batch_size=s["minibatch"],
-        n_epochs=EPOCHS,
+        n_epochs=s.get("epochs", EPOCHS),
         learning_rate=s.get("lr", 2.55673e-5),
         gamma=0.99,
         gae_lambda=0.9,
@@ -338,7 +339,8 @@ def measure_update_limit(setting: str, repeats: int) -> None:
     for _ in range(repeats):
         step()
     per_mb = (time.perf_counter() - t) / repeats
-    _emit({"ms_per_minibatch": per_mb * 1e3, "update_fps": s["minibatch"] / (EPOCHS * per_mb)})
+    epochs = s.get("epochs", EPOCHS)
+    _emit({"ms_per_minibatch": per_mb * 1e3, "update_fps": s["minibatch"] / (epochs * per_mb)})
 
 
 def measure_physics(num_envs: int, physics_threads: int, steps: int) -> None:

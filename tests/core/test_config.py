@@ -68,7 +68,7 @@ def test_throughput_preset_sets_its_env_count_and_row_minibatches_and_yields_to_
     )
 
 
-def test_fast_preset_keeps_table_2_s_batch_epochs_and_sequences_with_row_minibatches():
+def test_fast_preset_keeps_table_2_s_batch_and_sequences_with_many_sequence_minibatches():
     table2 = compose(["task=baoding"])
     cfg = compose(["task=baoding", "algo=fast"])
     batch = cfg.collector.num_envs * cfg.algo.steps_per_env
@@ -76,7 +76,10 @@ def test_fast_preset_keeps_table_2_s_batch_epochs_and_sequences_with_row_minibat
     assert (cfg.collector.num_envs, cfg.collector.rollout_length) == (64, 32)
     assert (cfg.algo.minibatch_size, cfg.algo.sequence_length, cfg.algo.lr) == (512, 32, 2.0e-4)
     assert cfg.algo.sequence_length == table2.algo.sequence_length
-    for key in ("epochs", "clip_epsilon", "gamma", "gae_lambda", "entropy_coeff", "critic_coeff"):
+    # Standardised per sequence, as Table 2's one-sequence minibatches are.
+    assert (cfg.algo.advantage_norm, table2.algo.advantage_norm) == ("sequence", "minibatch")
+    assert (cfg.algo.epochs, table2.algo.epochs) == (5, 10)
+    for key in ("clip_epsilon", "gamma", "gae_lambda", "entropy_coeff", "critic_coeff"):
         assert cfg.algo[key] == table2.algo[key], key
 
 
