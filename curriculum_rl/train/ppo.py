@@ -168,7 +168,8 @@ class PPO:
         """Use new settings from now on (learning rate, clip, coefficients, batch shapes)."""
         self.settings.update(settings)
         s = self.settings
-        if float(s["lr"]) != self._lr_setting:  # a new configured rate: start there
+        # A new configured rate starts there; without target_kl the configured rate is the rate.
+        if float(s["lr"]) != self._lr_setting or not s.get("target_kl"):
             self._lr_setting = self.lr = float(s["lr"])
         self._set_lr(self.lr)
         threads = int(s.get("update_threads", 1))

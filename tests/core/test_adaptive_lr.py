@@ -86,6 +86,14 @@ def test_a_stage_that_sets_another_rate_starts_the_adaptation_there(parts):
     assert _lrs(ppo) == {5e-5}
 
 
+def test_a_stage_that_turns_target_kl_off_returns_to_the_configured_rate(parts):
+    ppo, batch = _ppo(parts, target_kl=1e-12)
+    ppo.update(batch.clone())
+    assert ppo.lr == pytest.approx(2e-4)
+    ppo.apply_settings({"target_kl": None})
+    assert ppo.lr == 3e-4 and _lrs(ppo) == {3e-4}
+
+
 def test_a_checkpoint_carries_the_adapted_rate(parts):
     ppo, batch = _ppo(parts, target_kl=1e-12)
     ppo.update(batch.clone())
