@@ -1,6 +1,6 @@
 """Our Baoding learning curves against the reference's own, per frame, from the runs' logs.
 
-Two comparisons, each a figure and a table printed at the reference's milestone frames:
+Three comparisons, each a figure and its tables:
 
 * ``stage01``: a run trained from scratch on SDS step 01 (``01_hold``) against the reference's
   step-01 training rollouts (``sds-curves/01_rsi_static_tb_rollout.csv``: SB3's
@@ -439,7 +439,7 @@ def stages(args: argparse.Namespace) -> None:
     label = f"eval solved fraction ({episodes} episodes)"
     ax.plot(ef / 1e6, ev, "o", ms=3, color="tab:blue", label=label)
     pf, pm = progress["frames"], progress["window_mean"]
-    ax.plot(pf / 1e6, pm, "-", color="tab:blue", lw=1.4, label="criterion's window mean (3 evals)")
+    ax.plot(pf / 1e6, pm, "-", color="tab:blue", lw=1.4, label="the criterion's window mean")
     ax.set_xlabel("frames of this run (millions); dotted lines: promotions")
     ax.set_ylabel("eval solved fraction")
     ax.set_ylim(0, 1)
