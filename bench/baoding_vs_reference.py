@@ -250,13 +250,13 @@ def stage01(args: argparse.Namespace) -> None:
 
 def stage02(args: argparse.Namespace) -> None:
     plt = pyplot()
-    timeline_path = args.run / "timeline.csv"
-    with timeline_path.open(newline="") as f:
-        timeline = list(csv.DictReader(f))
+    timeline = read_timeline(args.run)
     rows = [r for r in timeline if r["name"] == args.stage]
     if not rows:
         stages = ", ".join(r["name"] for r in timeline)
-        sys.exit(f"error: stage {args.stage!r} not in {timeline_path} (stages: {stages})")
+        sys.exit(
+            f"error: stage {args.stage!r} not in {args.run / 'timeline.csv'} (stages: {stages})"
+        )
     start = float(rows[0]["start_frame"])
     metrics = read_run(args.run)
     ef, ev = metrics["eval/solved_fraction"]

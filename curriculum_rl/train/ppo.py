@@ -200,12 +200,16 @@ class PPO:
         for group in self.optimizer.param_groups:
             group["lr"] = lr
 
+    def _lr_bounds(self) -> tuple[float, float]:
+        """``(lr_min, lr)``: the range ``target_kl`` adapts the rate within."""
+        return float(self.settings.get("lr_min", 1e-6)), float(self.settings["lr"])
+
     def _adapt_lr(self, kl: float) -> None:
         """After a batch: move the rate against the batch's mean approximate KL."""
         target = self.settings.get("target_kl")
         if not target or not math.isfinite(kl):
             return
-        low, high = float(self.settings.get("lr_min", 1e-6)), float(self.settings["lr"])
+        low, high = self._lr_bounds()
         if kl > 2.0 * float(target):
             self._set_lr(max(self.lr / 1.5, low))
         elif kl < 0.5 * float(target):
@@ -322,6 +326,6 @@ class PPO:
         self.optimizer.load_state_dict(state)
         groups = state.get("param_groups") or [{}]
         if self.settings.get("target_kl") and "lr" in groups[0]:
-            low, high = float(self.settings.get("lr_min", 1e-6)), float(self.settings["lr"])
+            low, high = self._lr_bounds()
             self.lr = min(max(float(groups[0]["lr"]), low), high)
         self.apply_settings(self.settings)
