@@ -64,8 +64,14 @@ def build_stages(plugin: TaskPlugin, curriculum_cfg: Any, env_config: Any = None
     """
     cfg = to_container(curriculum_cfg) or {}
     params = dict(cfg.get("params") or {})
+    params_for = dict(cfg.get("params_for") or {})
     base = plugin.base_params(env_config)
     if cfg.get("stages"):
+        if params_for:
+            raise ConfigError(
+                "curriculum.params_for sets a generator's parameters; curriculum.stages lists "
+                "the stages explicitly instead: give one or the other"
+            )
         try:
             promotion = params.pop("promotion", {})
             defaults = PromotionDefaults(**{"metric": f"eval/{plugin.primary_metric}", **promotion})
@@ -73,6 +79,9 @@ def build_stages(plugin: TaskPlugin, curriculum_cfg: Any, env_config: Any = None
         except (TypeError, ValueError) as exc:
             raise ConfigError(f"curriculum.stages of task {plugin.name!r}: {exc}") from exc
     name = curriculum_name(plugin, cfg.get("name", "default"))
+    for other, extra in params_for.items():
+        _check_params_for(plugin, other, extra)
+    params.update(params_for.get(name) or {})
     generator = plugin.curricula[name]
     accepted = inspect.signature(generator).parameters
     takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in accepted.values())
@@ -102,6 +111,29 @@ def build_stages(plugin: TaskPlugin, curriculum_cfg: Any, env_config: Any = None
     if not stages:
         raise ConfigError(f"curriculum {name!r} of task {plugin.name!r} produced no stages")
     return stages
+
+
+def _check_params_for(plugin: TaskPlugin, name: str, params: Any) -> None:
+    """``curriculum.params_for.<name>`` names a curriculum of the task and only parameters its
+    generator takes, whether or not that curriculum is the one running (a sweep runs them all)."""
+    if name not in plugin.curricula:
+        raise ConfigError(
+            f"curriculum.params_for.{name}: task {plugin.name!r} has no curriculum {name!r}; "
+            f"curriculum choices: {', '.join(plugin.curriculum_names)}"
+        )
+    if not isinstance(params, dict):
+        raise ConfigError(
+            f"curriculum.params_for.{name} must map parameter names to values, got {params!r}"
+        )
+    accepted = inspect.signature(plugin.curricula[name]).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in accepted.values()):
+        return
+    unknown = sorted(set(params) - set(accepted) | ({"base_params"} & set(params)))
+    if unknown:
+        raise ConfigError(
+            f"curriculum {name!r} of task {plugin.name!r} has no parameter(s) {unknown} "
+            f"(curriculum.params_for.{name}); it accepts: {sorted(set(accepted) - {'base_params'})}"
+        )
 
 
 def required_params(generator: Any) -> list[str]:

@@ -12,7 +12,12 @@ from curriculum_rl.config.schema import Config
 
 _GROUPS = {"task", "curriculum", "algo", "collector", "eval", "logger", "checkpoint"}
 # Subtrees whose keys are validated later against the plugin's own types.
-_FREE = {("task", "env"), ("curriculum", "params"), ("curriculum", "stages")}
+_FREE = {
+    ("task", "env"),
+    ("curriculum", "params"),
+    ("curriculum", "params_for"),
+    ("curriculum", "stages"),
+}
 
 
 def _nested_schema(cls: type, name: str) -> type | None:
@@ -51,7 +56,8 @@ def check_override_keys(overrides: list[str]) -> None:
 
 
 def open_subtrees(overrides: list[str]) -> list[str]:
-    """Let ``task.env.*`` and ``curriculum.params.*`` set keys the presets do not list.
+    """Let ``task.env.*``, ``curriculum.params.*`` and ``curriculum.params_for.*`` set keys the
+    presets do not list.
 
     Those subtrees are typed by the task plugin, not by the core schema; their keys are
     checked against the plugin's own types when the run is built (naming the valid keys), so
@@ -60,7 +66,9 @@ def open_subtrees(overrides: list[str]) -> list[str]:
     out = []
     for item in overrides:
         key = item.split("=", 1)[0]
-        if "=" in item and key.startswith(("task.env.", "curriculum.params.")):
+        if "=" in item and key.startswith(
+            ("task.env.", "curriculum.params.", "curriculum.params_for.")
+        ):
             item = "++" + item
         out.append(item)
     return out

@@ -32,6 +32,10 @@ class CurriculumConfig:
     name: str = "default"
     # Keyword arguments of the task's stage generator (thresholds, budgets, ...).
     params: dict[str, Any] = field(default_factory=dict)
+    # Generator keyword arguments by curriculum name, applied on top of `params` only when that
+    # curriculum runs: one sweep over curricula can give each its own thresholds or budgets
+    # (`curriculum.params_for.sds.max_frames=...`). Checked for every curriculum named.
+    params_for: dict[str, Any] = field(default_factory=dict)
     # Explicit stage entries (see curriculum_rl.curriculum.generators.stages_from_entries);
     # when given they replace the generator's stages.
     stages: list[Any] | None = None

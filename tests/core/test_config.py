@@ -103,6 +103,7 @@ def test_task_specific_subtrees_and_group_choices_are_left_to_later_checks():
             "curriculum=y",
             "task.env.anything=1",
             "curriculum.params.threshold=0.5",
+            "curriculum.params_for.sds.threshold=0.5",
             "hydra.run.dir=/tmp/x",
             "seed=3",
         ]
@@ -120,6 +121,33 @@ def test_plugin_level_values_are_checked_with_their_choices():
         build_curriculum(plugin, {"name": "distance", "params": {"treshold": 0.2}})
     cur = build_curriculum(plugin, {"name": "distance", "params": {"distances": [0.1, 2.0]}})
     assert [s.params.target_distance for s in cur.stages] == [0.1, 2.0]
+
+
+def test_params_for_gives_each_curriculum_of_a_sweep_its_own_parameters():
+    """One sweep over curricula (``curriculum=none,distance``) where only ``distance`` takes
+    promotion parameters: ``curriculum.params_for.distance.*`` apply when it runs, are checked
+    when another does, and a typo in either the curriculum or the parameter is refused."""
+    require_pointmass()
+    plugin = load_task("pointmass")
+    sweep = ["curriculum.params_for.distance.distances=[0.1,2.0]"]
+    for choice, stage_count in (("none", 1), ("distance", 2)):
+        cfg = compose(["task=pointmass", f"curriculum={choice}", *sweep])
+        cur = build_curriculum(plugin, cfg.curriculum)
+        assert len(cur.stages) == stage_count, choice
+    cfg = compose(["task=pointmass", "curriculum=distance", *sweep])
+    assert [s.params.target_distance for s in build_curriculum(plugin, cfg.curriculum).stages] == [
+        0.1,
+        2.0,
+    ]
+    with pytest.raises(ConfigError, match="params_for.distanse: task 'pointmass' has no curr"):
+        build_curriculum(plugin, {"name": "none", "params_for": {"distanse": {}}})
+    with pytest.raises(ConfigError, match="no parameter\\(s\\) \\['treshold'\\].*params_for"):
+        build_curriculum(plugin, {"name": "none", "params_for": {"distance": {"treshold": 1}}})
+    with pytest.raises(ConfigError, match="give one or the other"):
+        build_curriculum(
+            plugin,
+            {"stages": [{"name": "a"}], "params_for": {"distance": {"threshold": 0.1}}},
+        )
 
 
 def test_explicit_stage_lists_replace_the_generator():
