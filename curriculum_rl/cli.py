@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from curriculum_rl.config.errors import ConfigError
+from curriculum_rl.config.job_dirname import register_resolver
 from curriculum_rl.config.overrides import check_override_keys, open_subtrees
 from curriculum_rl.registry import BrokenPluginError, TaskNotFoundError, load_installed, load_task
 
@@ -319,6 +320,10 @@ def _run_dir_override(cfg: Any) -> list[str]:
 # Third-party loggers that Hydra's INFO-level job logging would otherwise print at start-up
 # (PyOpenGL announces "No OpenGL_accelerate module loaded" on import).
 _QUIET_LOGGERS = ("OpenGL",)
+
+# A multirun worker (joblib, submitit) resolves its job folder's name before the job runs; it
+# imports this module to unpickle the job, which registers the name's resolver there too.
+register_resolver()
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -22,4 +22,5 @@ hydra:
     dir: runs/${task.name}/${curriculum.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
     dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+    # every override, or past 120 characters task, curriculum, seed and a hash of the rest
+    subdir: ${hydra.job.num}_${job_dirname:${hydra.job.override_dirname}}

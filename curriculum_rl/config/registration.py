@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from curriculum_rl.config.job_dirname import register_resolver
 from curriculum_rl.config.schema import Config
 from curriculum_rl.registry import TaskPlugin, load_installed
 from curriculum_rl.run_objects import config_value, generator_defaults
@@ -42,6 +43,7 @@ def register_configs() -> None:
     tasks installed or removed since the last call are added or dropped)."""
     from hydra.core.config_store import ConfigStore
 
+    register_resolver()  # the multirun job folder's name (conf/config.yaml)
     store = ConfigStore.instance()
     for group in _PLUGIN_GROUPS:
         store.repo.pop(group, None)
