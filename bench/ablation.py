@@ -21,6 +21,9 @@ Usage::
     curriculum-rl -m task=hand_pose curriculum=none,target_distance seed=0,1,2 total_frames=...
     python bench/ablation.py runs/multirun/<time> \\
         --out curriculum_rl_tasks/hand_pose/docs/ablation_hand_pose.png
+
+Runs of one curriculum that differ on a config key (a second sweep with
+``curriculum.handoff=current``, say) get bars of their own with ``--split-by curriculum.handoff``.
 """
 
 from __future__ import annotations
@@ -110,11 +113,37 @@ def _wall_clock(run: Path) -> float:
     return last
 
 
+def config_value(config: dict[str, Any], key: str) -> Any:
+    """The value of the dotted ``key`` in a run's saved config (``None`` if absent)."""
+    node: Any = config
+    for part in key.split("."):
+        node = node.get(part) if isinstance(node, dict) else None
+    return node
+
+
+def split_labels(curricula: list[str], values: list[dict[str, Any]], keys: list[str]) -> list[str]:
+    """Each run's label: its curriculum, and for every key of ``keys`` on which the run differs
+    from the value most runs of the grid have, ``/<last part of the key>=<value>`` (e.g.
+    ``sds/handoff=current`` among runs with the default ``best``)."""
+    common = {}
+    for key in keys:
+        seen = [repr(v[key]) for v in values]
+        common[key] = max(dict.fromkeys(seen), key=seen.count)
+    return [
+        name
+        + "".join(
+            f"/{key.rsplit('.', 1)[-1]}={v[key]}" for key in keys if repr(v[key]) != common[key]
+        )
+        for name, v in zip(curricula, values, strict=True)
+    ]
+
+
 def evaluate_grid(
-    runs: list[Path], episodes: int, seed: int, num_envs: int
+    runs: list[Path], episodes: int, seed: int, num_envs: int, split_by: list[str] | None = None
 ) -> tuple[str, str, list[RunResult]]:
     """Evaluate every run's latest checkpoint on the common final task: ``(task, final stage
-    name, results)``."""
+    name, results)``; runs are labelled by curriculum and, where they differ from most runs, by
+    the config keys ``split_by`` (:func:`split_labels`)."""
     from curriculum_rl.train.checkpoint import load_checkpoint_context
     from curriculum_rl.train.evaluation import EvalResult, run_episodes
 
@@ -122,6 +151,8 @@ def evaluate_grid(
     reference: tuple[str, Any, Any] | None = None
     final_name = ""
     results = []
+    split_by = list(split_by or [])
+    split_values: list[dict[str, Any]] = []
     for run in runs:
         ctx = load_checkpoint_context(run)
         name, params = ctx.variant("last")
@@ -142,6 +173,7 @@ def evaluate_grid(
         summary = EvalResult(stats, ctx.plugin.condition_names).summary("")
         metric = ctx.plugin.primary_metric
         config = ctx.state.config
+        split_values.append({key: config_value(config, key) for key in split_by})
         timeline = _timeline(run)
         results.append(
             RunResult(
@@ -158,9 +190,11 @@ def evaluate_grid(
                 promotions=[int(row["start_frame"]) for row in timeline[1:]],
             )
         )
-        r = results[-1]
-        print(f"  {r.curriculum}, seed {r.seed}: {metric} {r.metric:.3f} ({run})")
     assert reference is not None
+    labels = split_labels([r.curriculum for r in results], split_values, split_by)
+    for r, label in zip(results, labels, strict=True):
+        r.curriculum = label
+        print(f"  {r.curriculum}, seed {r.seed}: {metric} {r.metric:.3f} ({r.run})")
     return reference[0], final_name, results
 
 
@@ -282,6 +316,14 @@ def main(argv: list[str] | None = None) -> None:
         "--order", default=None, help="curricula left to right, comma-separated (default: seen)"
     )
     parser.add_argument(
+        "--split-by",
+        nargs="+",
+        default=[],
+        metavar="KEY",
+        help="config keys (e.g. curriculum.handoff) that label runs apart from their curriculum "
+        "where they differ from most runs: sds/handoff=current",
+    )
+    parser.add_argument(
         "--title",
         default=None,
         help="the final task as the figure names it (default: its stage name in the first run)",
@@ -290,7 +332,9 @@ def main(argv: list[str] | None = None) -> None:
     start = time.perf_counter()
     runs = find_runs(args.paths)
     print(f"{len(runs)} runs; final-task evaluation: {args.episodes} episodes, seed {args.seed}")
-    task, final, results = evaluate_grid(runs, args.episodes, args.seed, args.num_envs)
+    task, final, results = evaluate_grid(
+        runs, args.episodes, args.seed, args.num_envs, args.split_by
+    )
     from curriculum_rl.registry import load_task
 
     metric = load_task(task).primary_metric

@@ -126,3 +126,29 @@ def test_reach_lists_the_first_frame_of_each_run_at_the_level(grid, tmp_path):
     # every curve is >= 0 at its first evaluation (800 frames), except runs without one
     column = "final_task_solved_fraction_0_frame"
     assert {r[column] for r in rows if r["curriculum"] == "none"} == {"800"}
+
+
+def test_split_by_labels_the_runs_that_differ_from_most_on_a_config_key(grid, tmp_path):
+    """Two variants of one curriculum in one figure: runs that ran with another hand-off than
+    most of the grid get their own label (and bar), the others keep the curriculum's name."""
+    bench = _load_bench()
+    _train(tmp_path, "distance", 0, "curriculum.handoff=current")
+    out = tmp_path / "split.png"
+    bench.main(
+        [
+            str(grid),
+            str(tmp_path / "distance_0"),
+            "--out",
+            str(out),
+            "--episodes",
+            "4",
+            "--split-by",
+            "curriculum.handoff",
+            "--order",
+            "none,distance,distance/handoff=current",
+        ]
+    )
+    with out.with_suffix(".csv").open(newline="") as f:
+        labels = sorted(r["curriculum"] for r in csv.DictReader(f))
+    assert labels == ["distance", "distance", "distance/handoff=current", "none", "none"]
+    assert bench.split_labels(["a", "b"], [{"k.x": 1}, {"k.x": 1}], ["k.x"]) == ["a", "b"]
