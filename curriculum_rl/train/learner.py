@@ -104,8 +104,13 @@ class Learner:
 
 
 class StageBest:
-    """The current stage's best evaluated learner snapshot (ties keep the earlier one, as sb3's
-    ``EvalCallback``); ``state`` is what checkpoints hold (``stage_best``), or ``None``."""
+    """The current stage's best evaluated learner snapshot; ``state`` is what checkpoints hold
+    (``stage_best``), or ``None``.
+
+    A tie goes to the later evaluation: the same score after more training. (sb3's
+    ``EvalCallback`` keeps the earlier, but its mean reward never ties; a solved fraction
+    does, at 0 for whole stages early on, where keeping the first snapshot handed the next
+    stage the weights of the stage's first evaluation and threw its training away.)"""
 
     def __init__(self, higher_is_better: bool = True) -> None:
         self.sign = 1.0 if higher_is_better else -1.0
@@ -119,7 +124,7 @@ class StageBest:
             return
         best = self.state
         if best is not None and best["stage"] == stage:
-            if self.sign * (float(value) - best["value"]) <= 0.0:
+            if self.sign * (float(value) - best["value"]) < 0.0:
                 return
         self.state = {
             "stage": stage,

@@ -4,6 +4,7 @@ normaliser, optimizer and reward-scaler state), or from the current weights; it 
 from __future__ import annotations
 
 import copy
+import math
 
 import pytest
 import torch
@@ -248,3 +249,28 @@ def _plain(value) -> bool:
     if isinstance(value, (list, tuple)):
         return all(_plain(v) for v in value)
     return value is None or isinstance(value, (torch.Tensor, str, int, float, bool))
+
+
+class _Snapshots:
+    """A learner stand-in whose snapshot says when it was taken."""
+
+    def __init__(self) -> None:
+        self.frame = 0
+
+    def snapshot(self) -> dict[str, int]:
+        return {"taken_at": self.frame}
+
+
+@pytest.mark.parametrize("higher_is_better", [True, False])
+def test_a_tied_evaluation_keeps_the_later_snapshot_a_worse_one_does_not(higher_is_better):
+    """Solved fractions tie (at 0 for whole stages early on): the later snapshot has trained
+    more at the same score, so it is the one handed over."""
+    from curriculum_rl.train.learner import StageBest
+
+    best, learner = StageBest(higher_is_better), _Snapshots()
+    worse = -1.0 if higher_is_better else 1.0
+    for frame, value in ((100, 0.0), (200, 0.0), (300, worse), (400, math.nan), (500, None)):
+        learner.frame = frame
+        best.observe(learner, 0, frame, "eval/solved_fraction", value)
+    assert best.state["frame"] == best.state["taken_at"] == 200
+    assert best.take(0)["value"] == 0.0 and best.take(0) is None
