@@ -17,7 +17,8 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [logger.progress, logger.plot, run_dir]
+        # a grid run again with resume=auto continues in the same job folders
+        exclude_keys: [logger.progress, logger.plot, run_dir, resume]
   run:
     dir: runs/${task.name}/${curriculum.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 from curriculum_rl.config.job_dirname import MAX_CHARS, job_dirname
-from tests.helpers import require_pointmass
+from tests.helpers import TINY, require_pointmass
 
 
 def test_short_override_lists_name_the_folder_unchanged():
@@ -66,3 +66,24 @@ def test_a_sweep_with_many_per_curriculum_params_creates_its_job_folders(tmp_pat
     }
     saved = (sweep / jobs[0] / ".hydra" / "overrides.yaml").read_text()
     assert "curriculum.params_for.distance.max_frames=200000" in saved
+
+
+def test_a_grid_run_again_with_resume_auto_continues_in_its_job_folders(tmp_path):
+    """A grid stopped part-way (a session's end, a preemption) is continued by the same
+    command with ``resume=auto``: the folder names leave ``resume`` out, so each job finds
+    its own checkpoints."""
+    require_pointmass()
+    sweep = tmp_path / "sweep"
+    command = [
+        *(sys.executable, "-m", "curriculum_rl.cli", "-m", "task=pointmass", "curriculum=none"),
+        *("seed=0", "total_frames=1600", *TINY, f"hydra.sweep.dir={sweep}"),
+    ]
+    for extra in ([], ["resume=auto"]):
+        result = subprocess.run(
+            [*command, *extra], cwd=tmp_path, capture_output=True, text=True, timeout=300
+        )
+        assert result.returncode == 0, result.stderr[-2000:]
+    jobs = [p for p in sweep.iterdir() if p.is_dir()]
+    assert len(jobs) == 1 and "resume" not in jobs[0].name, [j.name for j in jobs]
+    events = (jobs[0] / "events.jsonl").read_text()
+    assert '"event": "resume"' in events, events[-1500:]
