@@ -277,7 +277,7 @@ def plot(
     frames = sorted({r.frames for r in results})
     budget = f"{frames[0]:,} frames each" if len(frames) == 1 else "unequal frame budgets"
     seeds = len({r.seed for r in results})
-    ax.set_xticks(range(len(order)), order)
+    ax.set_xticks(range(len(order)), [name.replace("/", "\n") for name in order])  # split-by
     ax.set_xlabel("curriculum")
     ax.set_ylabel(f"final-task {metric.replace('_', ' ')}")
     ax.set_title(f"{task}, final task: {final}\n{budget}, {seeds} seeds", fontsize=10)
