@@ -113,14 +113,6 @@ def _wall_clock(run: Path) -> float:
     return last
 
 
-def config_value(config: dict[str, Any], key: str) -> Any:
-    """The value of the dotted ``key`` in a run's saved config (``None`` if absent)."""
-    node: Any = config
-    for part in key.split("."):
-        node = node.get(part) if isinstance(node, dict) else None
-    return node
-
-
 def split_labels(curricula: list[str], values: list[dict[str, Any]], keys: list[str]) -> list[str]:
     """Each run's label: its curriculum, and for every key of ``keys`` on which the run differs
     from the value most runs of the grid have, ``/<last part of the key>=<value>`` (e.g.
@@ -144,6 +136,8 @@ def evaluate_grid(
     """Evaluate every run's latest checkpoint on the common final task: ``(task, final stage
     name, results)``; runs are labelled by curriculum and, where they differ from most runs, by
     the config keys ``split_by`` (:func:`split_labels`)."""
+    from omegaconf import OmegaConf
+
     from curriculum_rl.train.checkpoint import load_checkpoint_context
     from curriculum_rl.train.evaluation import EvalResult, run_episodes
 
@@ -173,7 +167,8 @@ def evaluate_grid(
         summary = EvalResult(stats, ctx.plugin.condition_names).summary("")
         metric = ctx.plugin.primary_metric
         config = ctx.state.config
-        split_values.append({key: config_value(config, key) for key in split_by})
+        saved = OmegaConf.create(config)
+        split_values.append({key: OmegaConf.select(saved, key) for key in split_by})
         timeline = _timeline(run)
         results.append(
             RunResult(

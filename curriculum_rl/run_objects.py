@@ -83,26 +83,20 @@ def build_stages(plugin: TaskPlugin, curriculum_cfg: Any, env_config: Any = None
         _check_params_for(plugin, other, extra)
     params.update(params_for.get(name) or {})
     generator = plugin.curricula[name]
-    accepted = inspect.signature(generator).parameters
-    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in accepted.values())
-    if "base_params" in accepted:
-        if "base_params" in params:
-            raise ConfigError(
-                f"curriculum {name!r} of task {plugin.name!r}: base_params comes from the task's "
-                "env config, not from curriculum.params"
-            )
+    takes_base = "base_params" in inspect.signature(generator).parameters
+    if takes_base and "base_params" in params:
+        raise ConfigError(
+            f"curriculum {name!r} of task {plugin.name!r}: base_params comes from the task's "
+            "env config, not from curriculum.params"
+        )
+    _refuse_unknown_params(plugin, name, params, "curriculum.params")
+    if takes_base:
         params["base_params"] = base
     missing = [p for p in required_params(generator) if p not in params]
     if missing:
         raise ConfigError(
             f"curriculum {name!r} of task {plugin.name!r} needs curriculum.params."
             f"{', curriculum.params.'.join(missing)}"
-        )
-    unknown = [] if takes_any else sorted(set(params) - set(accepted))
-    if unknown:
-        raise ConfigError(
-            f"curriculum {name!r} of task {plugin.name!r} has no parameter(s) {unknown} "
-            f"(curriculum.params); it accepts: {sorted(set(accepted) - {'base_params'})}"
         )
     try:
         stages = list(generator(**params))
@@ -125,14 +119,22 @@ def _check_params_for(plugin: TaskPlugin, name: str, params: Any) -> None:
         raise ConfigError(
             f"curriculum.params_for.{name} must map parameter names to values, got {params!r}"
         )
+    _refuse_unknown_params(plugin, name, params, f"curriculum.params_for.{name}")
+
+
+def _refuse_unknown_params(
+    plugin: TaskPlugin, name: str, params: dict[str, Any], where: str
+) -> None:
+    """Refuse keys of ``params`` (set at ``where``) that curriculum ``name``'s generator does not
+    take; ``base_params`` is the core's, never a config's."""
     accepted = inspect.signature(plugin.curricula[name]).parameters
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in accepted.values()):
         return
-    unknown = sorted(set(params) - set(accepted) | ({"base_params"} & set(params)))
+    unknown = sorted((set(params) - set(accepted)) | ({"base_params"} & set(params)))
     if unknown:
         raise ConfigError(
             f"curriculum {name!r} of task {plugin.name!r} has no parameter(s) {unknown} "
-            f"(curriculum.params_for.{name}); it accepts: {sorted(set(accepted) - {'base_params'})}"
+            f"({where}); it accepts: {sorted(set(accepted) - {'base_params'})}"
         )
 
 

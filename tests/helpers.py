@@ -1,7 +1,10 @@
-"""Helpers shared by tests: composing run configs and registering test-only plugins."""
+"""Helpers shared by tests: composing run configs, running the CLI and registering test-only
+plugins."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from importlib.metadata import EntryPoint
 from pathlib import Path
 
@@ -9,6 +12,20 @@ import pytest
 from omegaconf import DictConfig
 
 from curriculum_rl import registry
+
+# The command line, run as users run it (a fresh interpreter).
+CLI = [sys.executable, "-m", "curriculum_rl.cli"]
+
+
+def run_cli(*args, cwd=None, env=None, check=True, cmd=CLI):
+    """Run the CLI with ``args``; with ``check``, a non-zero exit fails with its output."""
+    out = subprocess.run(
+        [*cmd, *args], capture_output=True, text=True, cwd=cwd, env=env, timeout=600
+    )
+    if check and out.returncode != 0:
+        raise AssertionError(f"exit {out.returncode}\nstdout:\n{out.stdout}\nstderr:\n{out.stderr}")
+    return out
+
 
 # Small, fast settings for mechanics tests on the point mass (seconds per run).
 TINY = [

@@ -28,7 +28,8 @@ def job_dirname(override_dirname: str) -> str:
         if item.split("=", 1)[0].lstrip("+~") in KEPT_KEYS
     ]
     digest = hashlib.sha1(override_dirname.encode()).hexdigest()[:8]
-    return ",".join([*kept, f"overrides-{digest}"])[: MAX_CHARS + 40]
+    head = ",".join(kept)[: MAX_CHARS - len(",overrides-") - len(digest)]
+    return ",".join([*([head] if head else []), f"overrides-{digest}"])
 
 
 def register_resolver() -> None:

@@ -14,19 +14,9 @@ from pathlib import Path
 import pytest
 
 from curriculum_rl.train.run_dir import read_timeline
-from tests.helpers import TINY, require_pointmass
+from tests.helpers import CLI, TINY, require_pointmass, run_cli
 
-CLI = [sys.executable, "-m", "curriculum_rl.cli"]
 REPO = Path(__file__).resolve().parents[2]
-
-
-def run_cli(*args, cwd=None, env=None, check=True, cmd=CLI):
-    out = subprocess.run(
-        [*cmd, *args], capture_output=True, text=True, cwd=cwd, env=env, timeout=600
-    )
-    if check and out.returncode != 0:
-        raise AssertionError(f"exit {out.returncode}\nstdout:\n{out.stdout}\nstderr:\n{out.stderr}")
-    return out
 
 
 def test_list_tasks_prints_tasks_with_their_curricula():

@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 from curriculum_rl.config.job_dirname import MAX_CHARS, job_dirname
-from tests.helpers import TINY, require_pointmass
+from tests.helpers import TINY, require_pointmass, run_cli
 
 
 def test_short_override_lists_name_the_folder_unchanged():
@@ -38,26 +35,11 @@ def test_a_sweep_with_many_per_curriculum_params_creates_its_job_folders(tmp_pat
             ("window", 2),
         )
     ]
-    result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "curriculum_rl.cli",
-            "-m",
-            "task=pointmass",
-            "curriculum=none,distance",
-            "seed=0,1",
-            "mode=show",
-            "curriculum.params.distance_weight=0",
-            *params,
-            f"hydra.sweep.dir={sweep}",
-        ],
+    run_cli(
+        *("-m", "task=pointmass", "curriculum=none,distance", "seed=0,1", "mode=show"),
+        *("curriculum.params.distance_weight=0", *params, f"hydra.sweep.dir={sweep}"),
         cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
     )
-    assert result.returncode == 0, result.stderr[-2000:]
     jobs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
     assert len(jobs) == 4, jobs
     assert all(len(j) <= MAX_CHARS + 4 and ",overrides-" in j for j in jobs), jobs
@@ -75,14 +57,11 @@ def test_a_grid_run_again_with_resume_auto_continues_in_its_job_folders(tmp_path
     require_pointmass()
     sweep = tmp_path / "sweep"
     command = [
-        *(sys.executable, "-m", "curriculum_rl.cli", "-m", "task=pointmass", "curriculum=none"),
-        *("seed=0", "total_frames=1600", *TINY, f"hydra.sweep.dir={sweep}"),
+        *("-m", "task=pointmass", "curriculum=none", "seed=0", "total_frames=1600"),
+        *(*TINY, f"hydra.sweep.dir={sweep}"),
     ]
     for extra in ([], ["resume=auto"]):
-        result = subprocess.run(
-            [*command, *extra], cwd=tmp_path, capture_output=True, text=True, timeout=300
-        )
-        assert result.returncode == 0, result.stderr[-2000:]
+        run_cli(*command, *extra, cwd=tmp_path)
     jobs = [p for p in sweep.iterdir() if p.is_dir()]
     assert len(jobs) == 1 and "resume" not in jobs[0].name, [j.name for j in jobs]
     events = (jobs[0] / "events.jsonl").read_text()
