@@ -151,6 +151,8 @@ class BaodingEnv(HandTaskEnv):
         # [n, 2, 3] views of both balls' positions and velocities in the gathered state.
         self._balls = _two_rows(self.qpos, self.scene.ball_qpos)
         self._ball_vel = _two_rows(self.qvel, self.scene.ball_qvel)
+        self._ball_adr = tuple(int(a) for a in self.scene.ball_qpos)  # for _advance_one
+        self._ball_vel_adr = tuple(int(a) for a in self.scene.ball_qvel)
 
     # --------------------------------------------------------------- RecordableEnv (optional)
 
@@ -338,6 +340,8 @@ class BaodingEnv(HandTaskEnv):
 
     def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
         """Reward, termination, episode bookkeeping and observations of the stepped envs ``sel``."""
+        if type(sel) is int:  # one env: Python floats (see _advance_one)
+            return self._advance_one(sel, bool(unstable))
         balls = self._balls[sel]
         targets = self._targets_world(sel)
         err = targets - balls  # [..., 2, 3]
@@ -359,6 +363,66 @@ class BaodingEnv(HandTaskEnv):
         self._write_ball_obs(rows, balls[good], targets[good], err[good])
         return reward
 
+    def _advance_one(self, i: int, unstable: bool) -> float:
+        """:meth:`_advance` of the one env ``i``, on Python floats: at one env the ~30 numpy
+        calls of the array path, each on a handful of values, cost more than the arithmetic.
+
+        Bit for bit the array path's numbers (tested): the same operations in the same order,
+        sums left to right as numpy's reductions of fewer than eight values add them.
+        """
+        balls = self._balls_one(i)
+        targets = self._targets_one(i)
+        err = [t - b for t, b in zip(targets, balls, strict=True)]
+        d1 = math.sqrt(err[0] * err[0] + err[1] * err[1] + err[2] * err[2])
+        d2 = math.sqrt(err[3] * err[3] + err[4] * err[4] + err[5] * err[5])
+        drop = float(self.drop_threshold[i])
+        fallen = balls[2] < drop or balls[5] < drop
+        radius = float(self.success_radius[i])
+        solved = d1 < radius and d2 < radius and not fallen
+        act_norm = float(row_norm(self.act[i])) / NU
+        if unstable:  # an unstable step earns nothing (all terms 0)
+            d1 = d2 = act_norm = 0.0
+            fallen, solved = True, False
+        terms = [-d1, -d2, float(not fallen), float(solved), -act_norm]
+        reward = self._finish_step_one(i, terms, solved, act_norm, fallen, unstable)
+        if not unstable:  # an unstable env keeps its previous (finite) observation
+            self._write_ball_obs_one(i, balls, targets, err)
+        return reward
+
+    def _balls_one(self, i: int) -> list[float]:
+        """Env ``i``'s ball centres ``[x1, y1, z1, x2, y2, z2]`` from the gathered state."""
+        q = self.qpos[i].tolist()
+        a1, a2 = self._ball_adr
+        return q[a1 : a1 + 3] + q[a2 : a2 + 3]
+
+    def _targets_one(self, i: int) -> list[float]:
+        """Env ``i``'s world target positions ``[x1, y1, z1, x2, y2, z2]`` as
+        :meth:`_targets_world` computes them, on Python floats."""
+        p = self.trap_pos[i].tolist()
+        r = self.trap_mat[i].tolist()
+        local = self._target_rows[i].tolist()
+        out = []
+        for k in (0, 3):
+            x, y, z = local[k : k + 3]
+            out += [
+                p[0] + (x * r[0] + y * r[1] + z * r[2]),
+                p[1] + (x * r[3] + y * r[4] + z * r[5]),
+                p[2] + (x * r[6] + y * r[7] + z * r[8]),
+            ]
+        return out
+
+    def _write_ball_obs_one(
+        self, i: int, balls: list[float], targets: list[float], err: list[float]
+    ) -> None:
+        """:meth:`_write_ball_obs` of the one env ``i``, from Python floats (``[x1, y1, z1,
+        x2, y2, z2]`` each)."""
+        v = self.qvel[i].tolist()
+        dt = self.dt
+        b1, b2 = self._ball_vel_adr
+        tail = balls[0:3] + [x * dt for x in v[b1 : b1 + 3]]
+        tail += balls[3:6] + [x * dt for x in v[b2 : b2 + 3]]
+        self._write_obs_one(i, tail + targets + err, "hand_qpos", None)
+
     def _targets_world(self, sel: Rows) -> np.ndarray:
         """``[..., 2, 3]`` world target positions from the gathered trapezium poses."""
         mat = self.trap_mat[sel]
@@ -367,6 +431,11 @@ class BaodingEnv(HandTaskEnv):
 
     def _reset_obs(self, idx: Rows) -> None:
         """Observation rows of envs ``idx`` from the gathered state (used at reset)."""
+        if type(idx) is int:  # one env: as _advance_one
+            balls, targets = self._balls_one(idx), self._targets_one(idx)
+            err = [t - b for t, b in zip(targets, balls, strict=True)]
+            self._write_ball_obs_one(idx, balls, targets, err)
+            return
         balls = self._balls[idx]
         targets = self._targets_world(idx)
         self._write_ball_obs(idx, balls, targets, targets - balls)

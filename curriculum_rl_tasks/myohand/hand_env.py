@@ -468,6 +468,31 @@ class HandTaskEnv:
         self.ep_unstable[sel] = unstable
         return reward
 
+    def _finish_step_one(
+        self,
+        i: int,
+        terms: list[float],
+        solved: bool,
+        act_norm: float,
+        failed: bool,
+        unstable: bool,
+    ) -> float:
+        """:meth:`_finish_step` of the one env ``i``, on Python scalars (the same numbers)."""
+        row = self.terms[i]
+        row[:] = terms
+        # numpy's own sum: from eight values on its order is pairwise, not left to right
+        reward = float(row_dot(self.weights[i], row))
+        self.episode_return[i] += reward
+        self.solved_steps[i] += solved
+        self.effort_sum[i] += act_norm
+        terminated = failed or unstable
+        truncated = not terminated and int(self.counter[i]) >= self.max_episode_steps
+        self.terminated[i] = terminated
+        self.truncated[i] = truncated
+        self.done[i] = terminated or truncated
+        self.ep_unstable[i] = unstable
+        return reward
+
     def _stable_rows(self, sel: Rows, unstable: np.ndarray) -> tuple[Rows, Rows]:
         """``(good, rows)``: which of the stepped envs ``sel`` get a new observation (an unstable
         env keeps its previous, finite one) -- ``good`` indexes arrays over ``sel``, ``rows``
@@ -488,6 +513,22 @@ class HandTaskEnv:
             self.obs[rows] = np.concatenate(blocks, axis=-1, dtype=np.float32)
         else:
             np.concatenate(blocks, axis=-1, out=self.obs[rows])
+
+    def _write_obs_one(
+        self, i: int, tail: list[float], joints: str, velocities: str | None
+    ) -> None:
+        """:meth:`_write_obs` of the one env ``i`` for layouts of the hand head
+        (:meth:`_hand_blocks`), the task's values ``tail`` (Python floats) and the muscle
+        activations last."""
+        row = self.obs[i]
+        start = 0
+        for block in self._hand_blocks(i, joints, velocities):
+            stop = start + block.shape[-1]
+            row[start:stop] = block
+            start = stop
+        stop = start + len(tail)
+        row[start:stop] = tail
+        row[stop:] = self.act[i]
 
     def _hand_blocks(self, rows: Rows, joints: str, velocities: str | None) -> list[np.ndarray]:
         """The observation's hand head of envs ``rows``, as blocks for :meth:`_write_obs`:

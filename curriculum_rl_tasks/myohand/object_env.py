@@ -16,6 +16,12 @@ subclass supplies the scene and four hooks:
   of :meth:`~ObjectTaskEnv._evaluate` alone, which resets use);
 * :meth:`~ObjectTaskEnv._episode_metrics`: the task's metrics beyond the common ones.
 
+A task may also give the one-env step (``gymnasium.make`` of one env) a path on Python floats,
+where numpy's per-call cost on a handful of values outweighs the arithmetic: set
+:attr:`~ObjectTaskEnv.one_env_floats` and implement :meth:`~ObjectTaskEnv._observe_one`,
+:meth:`~ObjectTaskEnv._evaluate_one` and :meth:`~ObjectTaskEnv._commit_one`, the same numbers
+as the array hooks' bit for bit (``tests/tasks/test_single_env_path.py`` compares them).
+
 Every step the batch captures ``qpos``, ``qvel`` and ``act`` of each stepped env (for the
 ``proprio`` observation the workers also read muscle length, velocity and force at the post-step
 state); the object tasks compute their object's pose from its joints in closed form, so no
@@ -51,6 +57,9 @@ SUCCESS_MIN_STEPS = 5
 # What ObjectTaskEnv._evaluate returns: terms [n, T], solved [n], dropped [n], act_norm [n], and
 # the per-env arrays the observation needs.
 Evaluation = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]
+# What ObjectTaskEnv._evaluate_one returns for one env, on Python scalars: terms (a list in the
+# order of the reward terms), solved, dropped, act_norm, and what _commit_one needs.
+EvaluationOne = tuple[list[float], bool, bool, float, tuple[Any, ...]]
 
 
 @dataclass(frozen=True)
@@ -118,6 +127,8 @@ class ObjectTaskEnv(HandTaskEnv):
     uniforms: int = 0
     condition_names: tuple[str, ...] = ()
     scene: ObjectScene
+    # Whether the task implements the one-env hooks _observe_one, _evaluate_one, _commit_one.
+    one_env_floats = False
 
     def _allocate(self) -> None:
         n, scene = self.num_envs, self.scene
@@ -156,6 +167,21 @@ class ObjectTaskEnv(HandTaskEnv):
     def _episode_metrics(self) -> dict[str, np.ndarray]:
         """The task's metrics beyond ``solved_fraction``, ``success`` and ``effort``."""
         return {}
+
+    def _observe_one(self, i: int) -> tuple[Any, ...]:
+        """:meth:`_observe` of the one env ``i``, on Python floats (with
+        :attr:`one_env_floats`)."""
+        raise NotImplementedError
+
+    def _evaluate_one(self, i: int) -> EvaluationOne:
+        """:meth:`_evaluate` of the one env ``i``, on Python scalars (with
+        :attr:`one_env_floats`)."""
+        raise NotImplementedError
+
+    def _commit_one(self, i: int, context: tuple[Any, ...]) -> None:
+        """:meth:`_commit` of the one env ``i`` from :meth:`_observe_one`'s context (with
+        :attr:`one_env_floats`)."""
+        raise NotImplementedError
 
     # ---------------------------------------------------------------------------- internals
 
@@ -224,7 +250,10 @@ class ObjectTaskEnv(HandTaskEnv):
         return np.array(params.weights, dtype=np.float64)  # the reward weights
 
     def _reset_obs(self, idx: Rows) -> None:
-        self._commit(idx, self._observe(idx))
+        if type(idx) is int and self.one_env_floats:
+            self._commit_one(idx, self._observe_one(idx))
+        else:
+            self._commit(idx, self._observe(idx))
 
     def _gather(self, i: int, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """Post-physics (worker thread, ``proprio`` only): the muscle state."""
@@ -232,6 +261,8 @@ class ObjectTaskEnv(HandTaskEnv):
             muscles.read_muscles(m, d, self.muscle[i])
 
     def _advance(self, sel: Rows, unstable: np.ndarray) -> np.ndarray:
+        if type(sel) is int and self.one_env_floats:
+            return self._advance_one(sel, bool(unstable))
         terms, solved, dropped, act_norm, context = self._evaluate(sel)
         if any_true(unstable):  # an unstable step earns nothing (all terms 0)
             terms[unstable] = 0.0
@@ -240,6 +271,17 @@ class ObjectTaskEnv(HandTaskEnv):
         reward = self._finish_step(sel, terms, solved, act_norm, dropped, unstable)
         good, rows = self._stable_rows(sel, unstable)
         self._commit(rows, context if isinstance(good, slice) else tuple(c[good] for c in context))
+        return reward
+
+    def _advance_one(self, i: int, unstable: bool) -> float:
+        """:meth:`_advance` of the one env ``i`` through the ``_one`` hooks."""
+        terms, solved, dropped, act_norm, context = self._evaluate_one(i)
+        if unstable:  # an unstable step earns nothing (all terms 0)
+            terms = [0.0] * len(terms)
+            solved, act_norm = False, 0.0
+        reward = self._finish_step_one(i, terms, solved, act_norm, dropped, unstable)
+        if not unstable:  # an unstable env keeps its previous (finite) observation
+            self._commit_one(i, context)
         return reward
 
     def _episode_stats(self) -> dict[str, np.ndarray]:

@@ -9,6 +9,7 @@ object's world pose from its six joint values without ``mj_kinematics``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import mujoco
@@ -43,6 +44,9 @@ class ObjectFrame:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "aligned", bool(np.array_equal(self.rot, np.eye(3))))
+        # The same as Python floats, for the one-env methods (*_floats).
+        object.__setattr__(self, "_pos", self.pos.tolist())
+        object.__setattr__(self, "_rot", self.rot.ravel().tolist())
 
     @classmethod
     def of_body(cls, model: mujoco.MjModel, body: int) -> ObjectFrame:
@@ -73,6 +77,33 @@ class ObjectFrame:
             return self.pose(q)[1][..., :, k]
         local = column_stack(sb, -sa * cb, ca * cb)  # column 2 of Rx(a) Ry(b) Rz(c)
         return rotate_rows(local, self.rot)
+
+    def position_floats(self, joints: list[float]) -> list[float]:
+        """:meth:`position` of one env's six joint values, on Python floats (the same
+        numbers)."""
+        p, t = self._pos, joints
+        if self.aligned:
+            return [p[0] + t[0], p[1] + t[1], p[2] + t[2]]
+        return _rotated(p, self._rot, t[0], t[1], t[2])
+
+    def axis_floats(self, joints: list[float]) -> list[float]:
+        """:meth:`axis` (of local axis 2) for one env's six joint values, on Python floats."""
+        sa, sb = math.sin(joints[3]), math.sin(joints[4])
+        ca, cb = math.cos(joints[3]), math.cos(joints[4])
+        return _rotated(None, self._rot, sb, -sa * cb, ca * cb)
+
+    def euler_floats(self, joints: list[float]) -> list[float]:
+        """:meth:`euler` of one env's six joint values, on Python floats (the same numbers)."""
+        if not self.aligned:
+            return self.euler(np.array(joints)).tolist()
+        a, b, c = joints[3], _wrap(joints[4]), joints[5]
+        if abs(b) > 0.5 * math.pi:
+            a, c = a + math.pi, c + math.pi
+            b = math.copysign(math.pi, b) - b
+        if abs(math.cos(b)) <= EULER_EPS:  # gimbal lock (b != 0 here, so its sign is +-1)
+            c = c + math.copysign(1.0, b) * a
+            a = 0.0
+        return [_wrap(a), b, _wrap(c)]
 
     def euler(self, joints: np.ndarray) -> np.ndarray:
         """World orientation as Euler angles ``[..., 3]`` (:func:`mat_to_euler`) for ``[..., 6]``.
@@ -108,3 +139,21 @@ class ObjectFrame:
         out[:3] = self.rot.T @ (np.asarray(pos) - self.pos)
         out[3:] = mat_to_euler(self.rot.T @ np.asarray(rot))
         return out
+
+
+def _rotated(
+    origin: list[float] | None, rot: list[float], x: float, y: float, z: float
+) -> list[float]:
+    """``origin + rot (x, y, z)`` (``rot`` row-major, 9 floats) as :func:`rotate_rows` sums it:
+    each row's three products left to right, then the origin."""
+    out = [x * rot[0] + y * rot[1] + z * rot[2]]
+    out.append(x * rot[3] + y * rot[4] + z * rot[5])
+    out.append(x * rot[6] + y * rot[7] + z * rot[8])
+    if origin is not None:
+        out = [o + v for o, v in zip(origin, out, strict=True)]
+    return out
+
+
+def _wrap(angle: float) -> float:
+    """:func:`wrap_angle` of one float (Python's ``%`` is numpy's ``remainder``)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi

@@ -39,12 +39,15 @@ statistics again.
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 
 from curriculum_rl.envs.rowops import column_stack, row_dot, row_norm
 from curriculum_rl_tasks.myohand.draws import scale
 from curriculum_rl_tasks.myohand.hand_env import NJ, NU, PROPRIO_HEAD, Rows, obs_layout
-from curriculum_rl_tasks.myohand.object_env import Evaluation, ObjectTaskEnv
+from curriculum_rl_tasks.myohand.object_env import Evaluation, EvaluationOne, ObjectTaskEnv
 from curriculum_rl_tasks.myohand.object_scene import ObjectScene
 from curriculum_rl_tasks.myohand.rotations import euler_to_mat
 from curriculum_rl_tasks.pen import scene as scene_lib
@@ -84,6 +87,7 @@ class PenEnv(ObjectTaskEnv):
     config_type = PenEnvConfig
     obs_layouts = OBS_LAYOUT
     uniforms = _U_COUNT
+    one_env_floats = True
 
     def _build_scene(self, config: PenEnvConfig) -> ObjectScene:
         return scene_lib.compile_pen(config.hand, config.object_hinge_armature)
@@ -97,6 +101,7 @@ class PenEnv(ObjectTaskEnv):
         # The last observation's alignment (the diff terms' previous values, final_*).
         self.pos_dist = np.zeros(n)
         self.rot_cos = np.zeros(n)
+        self._frame_pos = self._frame.pos.tolist()
 
     # --------------------------------------------------------------- RecordableEnv (optional)
 
@@ -162,6 +167,49 @@ class PenEnv(ObjectTaskEnv):
             solved,
         )
         return terms, solved, dropped, act_norm, context
+
+    def _observe_one(self, i: int) -> tuple[Any, ...]:
+        a = self.scene.qpos_adr
+        q = self.qpos[i].tolist()[a : a + 6]
+        pos = self._frame.position_floats(q)
+        axis = self._frame.axis_floats(q)
+        goal_axis = self.goal_axis[i].tolist()
+        pos_err = [p - c for p, c in zip(pos, self._frame_pos, strict=True)]
+        rot_err = [x - g for x, g in zip(axis, goal_axis, strict=True)]
+        e0, e1, e2 = pos_err
+        pos_dist = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        cos = axis[0] * goal_axis[0] + axis[1] * goal_axis[1] + axis[2] * goal_axis[2]
+        return pos, axis, goal_axis, pos_err, rot_err, pos_dist, cos
+
+    def _evaluate_one(self, i: int) -> EvaluationOne:
+        context = self._observe_one(i)
+        *_, pos_dist, cos = context
+        dropped = pos_dist > float(self.drop_threshold[i])
+        solved = cos > float(self.solved_cosine[i]) and not dropped
+        act_norm = float(row_norm(self.act[i])) / NU
+        alive = not dropped
+        bonus = (float(cos > 0.9) + 5.0 * (cos > 0.95)) * alive
+        terms = [  # in REWARD_TERMS order
+            -pos_dist,
+            cos,
+            float(self.pos_dist[i]) - pos_dist,
+            cos - float(self.rot_cos[i]),
+            float(alive),
+            -act_norm,
+            -float(dropped),
+            bonus,
+            float(solved),
+        ]
+        return terms, solved, dropped, act_norm, context
+
+    def _commit_one(self, i: int, context: tuple[Any, ...]) -> None:
+        pos, axis, goal_axis, pos_err, rot_err, pos_dist, cos = context
+        dt = self.dt
+        vel_dt = [v * dt for v in self.qvel[i, self._obj_v].tolist()]
+        tail = pos + vel_dt + axis + goal_axis + pos_err + rot_err
+        self._write_obs_one(i, tail, "hand_qpos", None)
+        self.pos_dist[i] = pos_dist
+        self.rot_cos[i] = cos
 
     def _commit(self, rows: Rows, context: tuple[np.ndarray, ...]) -> None:
         pos, axis, goal_axis, pos_err, rot_err, pos_dist, cos = context

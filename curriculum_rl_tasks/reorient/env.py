@@ -43,12 +43,15 @@ episode statistics again.
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 
 from curriculum_rl.envs.rowops import column_stack, row_norm
 from curriculum_rl_tasks.myohand.draws import scale
 from curriculum_rl_tasks.myohand.hand_env import NJ, NU, PROPRIO_HEAD, Rows, obs_layout
-from curriculum_rl_tasks.myohand.object_env import Evaluation, ObjectTaskEnv
+from curriculum_rl_tasks.myohand.object_env import Evaluation, EvaluationOne, ObjectTaskEnv
 from curriculum_rl_tasks.myohand.rotations import euler_to_mat, mat_to_euler
 from curriculum_rl_tasks.reorient import scene as scene_lib
 from curriculum_rl_tasks.reorient.params import (
@@ -93,6 +96,7 @@ class ReorientEnv(ObjectTaskEnv):
     config_type = ReorientEnvConfig
     obs_layouts = OBS_LAYOUT
     uniforms = _U_COUNT
+    one_env_floats = True
     scene: scene_lib.DieScene
 
     def _build_scene(self, config: ReorientEnvConfig) -> scene_lib.DieScene:
@@ -102,6 +106,7 @@ class ReorientEnv(ObjectTaskEnv):
         super()._allocate()
         n = self.num_envs
         self._offset = self.scene.goal_offset
+        self._offset_floats = self._offset.tolist()
         self._target_start = self._frame.pos + self._offset
         # Per-episode draws beyond every object task's.
         self.goal_pos = np.tile(self._target_start, (n, 1))
@@ -198,6 +203,46 @@ class ReorientEnv(ObjectTaskEnv):
             -dropped.astype(float),
         )
         return terms, solved, dropped, act_norm, context
+
+    def _observe_one(self, i: int) -> tuple[Any, ...]:
+        a = self.scene.qpos_adr
+        q = self.qpos[i].tolist()[a : a + 6]
+        pos = self._frame.position_floats(q)
+        euler = self._frame.euler_floats(q)
+        goal_pos, goal_euler = self.goal_pos[i].tolist(), self.goal_euler[i].tolist()
+        pos_err = [g - p - o for g, p, o in zip(goal_pos, pos, self._offset_floats, strict=True)]
+        rot_err = [g - e for g, e in zip(goal_euler, euler, strict=True)]
+        e0, e1, e2 = pos_err
+        r0, r1, r2 = rot_err
+        dists = (math.sqrt(e0 * e0 + e1 * e1 + e2 * e2), math.sqrt(r0 * r0 + r1 * r1 + r2 * r2))
+        return pos, euler, goal_pos, goal_euler, pos_err, rot_err, dists
+
+    def _evaluate_one(self, i: int) -> EvaluationOne:
+        context = self._observe_one(i)
+        pos_dist, rot_dist = context[-1]
+        pos_th = float(self.pos_threshold[i])
+        dropped = pos_dist > float(self.drop_threshold[i])
+        near = pos_dist < pos_th
+        solved = near and rot_dist < float(self.rot_threshold[i]) and not dropped
+        act_norm = float(row_norm(self.act[i])) / NU
+        terms = [  # in REWARD_TERMS order
+            -pos_dist,
+            -rot_dist,
+            float(self.pos_dist[i]) - pos_dist,
+            float(self.rot_dist[i]) - rot_dist,
+            float(not dropped),
+            float(solved),
+            float(pos_dist < 2.0 * pos_th) + near,
+            -act_norm,
+            -float(dropped),
+        ]
+        return terms, solved, dropped, act_norm, context
+
+    def _commit_one(self, i: int, context: tuple[Any, ...]) -> None:
+        pos, euler, goal_pos, goal_euler, pos_err, rot_err, dists = context
+        tail = pos + goal_pos + pos_err + euler + goal_euler + rot_err
+        self._write_obs_one(i, tail, "hand_qpos", "hand_qvel_dt")
+        self._dists[i] = dists
 
     def _commit(self, rows: Rows, context: tuple[np.ndarray, ...]) -> None:
         pos, euler, goal_pos, goal_euler, pos_err, rot_err, dists = context

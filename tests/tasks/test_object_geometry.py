@@ -71,6 +71,24 @@ def test_fast_euler_of_an_aligned_body_equals_the_matrix_round_trip() -> None:
     assert frame.position(q) == pytest.approx(frame.pose(q)[0], abs=1e-15)
 
 
+def test_one_env_float_poses_are_the_array_poses_bit_for_bit() -> None:
+    aligned = object_frame.ObjectFrame(np.array([0.1, 0.2, 0.3]), np.eye(3))
+    turned = object_frame.ObjectFrame(
+        np.array([0.0, -0.1, 0.2]), rotations.euler_to_mat([0.3, 1, 0])
+    )
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-9.0, 9.0, (3000, 6))
+    q[:20, 4] = math.pi / 2 + 2 * math.pi * rng.integers(-2, 3, 20)  # gimbal lock, +pi/2
+    q[20:40, 4] = -math.pi / 2  # and -pi/2
+    q[40:60, 4] = 3 * math.pi / 4  # |b| > pi/2: the other Euler triple
+    for frame in (aligned, turned):
+        pos, axis, euler = frame.position(q), frame.axis(q), frame.euler(q)
+        for k, row in enumerate(q.tolist()):  # each row alone, as the one-env step has it
+            assert np.array(frame.position_floats(row)).tobytes() == pos[k].tobytes(), k
+            assert np.array(frame.axis_floats(row)).tobytes() == axis[k].tobytes(), k
+            assert np.array(frame.euler_floats(row)).tobytes() == euler[k].tobytes(), k
+
+
 def test_slerp() -> None:
     r0 = rotations.euler_to_mat(np.array([0.1, -0.2, 0.3]))
     r1 = rotations.euler_to_mat(np.array([1.0, 0.5, -1.2]))

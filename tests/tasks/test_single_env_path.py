@@ -1,7 +1,9 @@
 """The one-env fast paths give what the general paths give, bit for bit.
 
 * A one-env MyoHand batch addresses its env by index in ``step`` (``HandTaskEnv._all_rows == 0``:
-  numpy scalars and 1-D rows) instead of by ``slice(None)`` as a batch does.
+  numpy scalars and 1-D rows) instead of by ``slice(None)`` as a batch does; Baoding, pen and
+  reorient then compute observation and reward on Python floats (``_advance_one`` and the
+  object tasks' ``*_one`` hooks).
 * ``GymTaskEnv`` steps such a batch in place (``InPlaceStepEnv``), without a ``StepResult``.
 
 Compared: observations, rewards, flags, every episode statistic, the recordable step and
