@@ -368,7 +368,7 @@ class BaodingEnv(HandTaskEnv):
         calls of the array path, each on a handful of values, cost more than the arithmetic.
 
         Bit for bit the array path's numbers (tested): the same operations in the same order,
-        sums left to right as numpy's reductions of fewer than eight values add them.
+        three-value sums left to right as numpy reduces them (longer sums stay numpy calls).
         """
         balls = self._balls_one(i)
         targets = self._targets_one(i)
