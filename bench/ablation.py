@@ -63,9 +63,12 @@ class RunResult:
     promotions: list[int]
 
 
-def final_task_curve(run: Path, metric: str, last_stage: int) -> list[tuple[int, float]]:
+def final_task_curve(
+    run: Path, metric: str, last_stage: int, timeline: list[dict[str, str]] | None = None
+) -> list[tuple[int, float]]:
     """``eval/final/<metric>`` while an earlier stage trained, ``eval/<metric>`` while the last
-    stage did (its evaluations are then on the final task).
+    stage did (its evaluations are then on the final task); ``timeline``: the run's
+    timeline.csv rows, if already read.
 
     The evaluation that promotes into the last stage is logged at the last stage's first frame
     but ran on the stage before, so only ``eval/<metric>`` rows after that frame count.
@@ -74,7 +77,8 @@ def final_task_curve(run: Path, metric: str, last_stage: int) -> list[tuple[int,
 
     series = read_metrics(run / "metrics.csv")
     points = dict(series.get(f"eval/final/{metric}", []))
-    entered = [int(row["start_frame"]) for row in _timeline(run) if int(row["index"]) == last_stage]
+    rows = _timeline(run) if timeline is None else timeline
+    entered = [int(row["start_frame"]) for row in rows if int(row["index"]) == last_stage]
     if entered:
         for frames, value in series.get(f"eval/{metric}", []):
             if frames > entered[0]:
@@ -131,11 +135,17 @@ def split_labels(curricula: list[str], values: list[dict[str, Any]], keys: list[
 
 
 def evaluate_grid(
-    runs: list[Path], episodes: int, seed: int, num_envs: int, split_by: list[str] | None = None
-) -> tuple[str, str, list[RunResult]]:
+    runs: list[Path],
+    episodes: int,
+    seed: int,
+    num_envs: int,
+    split_by: list[str] | None = None,
+    metric: str | None = None,
+) -> tuple[str, str, str, list[RunResult]]:
     """Evaluate every run's latest checkpoint on the common final task: ``(task, final stage
-    name, results)``; runs are labelled by curriculum and, where they differ from most runs, by
-    the config keys ``split_by`` (:func:`split_labels`)."""
+    name, metric, results)``, scored by ``metric`` (an episode statistic of the task; default
+    its primary metric); runs are labelled by curriculum and, where they differ from most
+    runs, by the config keys ``split_by`` (:func:`split_labels`)."""
     from omegaconf import OmegaConf
 
     from curriculum_rl.train.checkpoint import load_checkpoint_context
@@ -165,7 +175,10 @@ def evaluate_grid(
         finally:
             env.close()
         summary = EvalResult(stats, ctx.plugin.condition_names).summary("")
-        metric = ctx.plugin.primary_metric
+        metric = metric or ctx.plugin.primary_metric
+        if metric not in summary:
+            known = sorted(k for k in summary if not k.endswith("_sem"))
+            sys.exit(f"error: task {ctx.task!r} reports no metric {metric!r}; it has {known}")
         config = ctx.state.config
         saved = OmegaConf.create(config)
         split_values.append({key: OmegaConf.select(saved, key) for key in split_by})
@@ -181,7 +194,7 @@ def evaluate_grid(
                 wall_clock_s=_wall_clock(run),
                 metric=summary[metric],
                 metric_sem=summary[f"{metric}_sem"],
-                curve=final_task_curve(run, metric, len(ctx.curriculum.stages) - 1),
+                curve=final_task_curve(run, metric, len(ctx.curriculum.stages) - 1, timeline),
                 promotions=[int(row["start_frame"]) for row in timeline[1:]],
             )
         )
@@ -190,7 +203,8 @@ def evaluate_grid(
     for r, label in zip(results, labels, strict=True):
         r.curriculum = label
         print(f"  {r.curriculum}, seed {r.seed}: {metric} {r.metric:.3f} ({r.run})")
-    return reference[0], final_name, results
+    assert metric is not None
+    return reference[0], final_name, metric, results
 
 
 def first_reached(curve: list[tuple[int, float]], level: float) -> int | None:
@@ -261,7 +275,9 @@ def plot(
     curves.set_xlabel("frames")
     curves.set_ylabel(f"final-task {metric.replace('_', ' ')} (periodic eval)")
     curves.set_title("learning curves on the final task (| = promotion)", fontsize=10)
-    curves.set_ylim(bottom=0)
+    nonnegative = all(r.metric >= 0 and all(v >= 0 for _, v in r.curve) for r in results)
+    if nonnegative:  # a fraction or an error; a return may be negative
+        curves.set_ylim(bottom=0)
     curves.grid(alpha=0.3)
     curves.legend(fontsize=9)
     rng = np.random.default_rng(0)
@@ -276,7 +292,8 @@ def plot(
     ax.set_xlabel("curriculum")
     ax.set_ylabel(f"final-task {metric.replace('_', ' ')}")
     ax.set_title(f"{task}, final task: {final}\n{budget}, {seeds} seeds", fontsize=10)
-    ax.set_ylim(bottom=0)
+    if nonnegative:
+        ax.set_ylim(bottom=0)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -319,6 +336,12 @@ def main(argv: list[str] | None = None) -> None:
         "where they differ from most runs: sds/handoff=current",
     )
     parser.add_argument(
+        "--metric",
+        default=None,
+        help="the episode statistic to score and plot (default: the task's primary metric, "
+        "e.g. solved_fraction; hand_pose: pose_error too)",
+    )
+    parser.add_argument(
         "--title",
         default=None,
         help="the final task as the figure names it (default: its stage name in the first run)",
@@ -327,12 +350,9 @@ def main(argv: list[str] | None = None) -> None:
     start = time.perf_counter()
     runs = find_runs(args.paths)
     print(f"{len(runs)} runs; final-task evaluation: {args.episodes} episodes, seed {args.seed}")
-    task, final, results = evaluate_grid(
-        runs, args.episodes, args.seed, args.num_envs, args.split_by
+    task, final, metric, results = evaluate_grid(
+        runs, args.episodes, args.seed, args.num_envs, args.split_by, args.metric
     )
-    from curriculum_rl.registry import load_task
-
-    metric = load_task(task).primary_metric
     seen = list(dict.fromkeys(r.curriculum for r in results))
     order = args.order.split(",") if args.order else seen
     missing = set(seen) - set(order)

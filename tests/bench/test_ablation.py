@@ -59,10 +59,21 @@ def test_every_run_is_scored_on_the_same_final_task(grid, tmp_path, capsys):
     assert {r["frames"] for r in rows} == {"1600"}
     assert all(0.0 <= float(r["final_solved_fraction"]) <= 1.0 for r in rows)
     # One evaluator: scoring a run again, alone, gives the same number.
-    again = bench.evaluate_grid([Path(rows[0]["run"])], 16, bench.DEFAULT_SEED, 10)[2][0]
+    again = bench.evaluate_grid([Path(rows[0]["run"])], 16, bench.DEFAULT_SEED, 10)[3][0]
     assert again.metric == pytest.approx(float(rows[0]["final_solved_fraction"]))
     printed = capsys.readouterr().out
     assert "none: mean" in printed and "distance: mean" in printed
+
+
+def test_another_episode_statistic_can_score_the_grid(grid, tmp_path):
+    bench = _load_bench()
+    out = tmp_path / "by_return.png"
+    bench.main([str(grid), "--out", str(out), "--episodes", "8", "--metric", "episode_return"])
+    with out.with_suffix(".csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4 and all("final_episode_return" in r for r in rows)
+    with pytest.raises(SystemExit, match="no metric 'pose_err'.*episode_return"):
+        bench.main([str(grid), "--out", str(out), "--episodes", "8", "--metric", "pose_err"])
 
 
 def test_runs_on_another_final_task_are_refused(grid, tmp_path):
