@@ -18,6 +18,7 @@ task, curriculum and checkpoint errors are reported as one clear line, not a tra
 from __future__ import annotations
 
 import logging
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -328,6 +329,15 @@ register_resolver()
 
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
+    try:
+        _main(argv)
+    except BrokenPipeError:  # e.g. `curriculum-rl --help | head`: the reader has gone
+        # Python would report the failed flush of stdout at exit as well: point it elsewhere.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        raise SystemExit(141) from None  # 128 + SIGPIPE, as a shell tool ends
+
+
+def _main(argv: list[str] | None) -> None:
     for name in _QUIET_LOGGERS:
         logging.getLogger(name).setLevel(logging.WARNING)
     argv = list(sys.argv[1:] if argv is None else argv)

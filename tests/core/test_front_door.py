@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+
 import pytest
 
 from curriculum_rl.cli import main
 from curriculum_rl.config.errors import ConfigError
 from curriculum_rl.config.validate import Range, check_device
 from tests.core.test_cli import run_cli
-from tests.helpers import TINY, require_pointmass
+from tests.helpers import CLI, TINY, require_pointmass
 
 
 def _fails(capsys, *args: str) -> str:
@@ -82,6 +85,18 @@ def test_help_says_what_the_tool_does(capsys, flag):
         assert part in out
     assert "pointmass   distance, budget, none" in out
     assert "algo        default, fast, table2_late, throughput" in out
+
+
+@pytest.mark.parametrize("args", [["--help"], ["--list-tasks"]])
+def test_a_reader_that_leaves_early_gets_no_traceback(args):
+    """``curriculum-rl --help | head``: stdout's reader is gone before the text is written."""
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        proc = subprocess.run([*CLI, *args], stdout=write, stderr=subprocess.PIPE, timeout=120)
+    finally:
+        os.close(write)
+    assert proc.returncode == 141 and proc.stderr.decode() == ""
 
 
 def test_task_help_lists_its_curricula_and_knobs(capsys):
