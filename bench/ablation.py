@@ -32,6 +32,7 @@ import argparse
 import csv
 import math
 import sys
+import textwrap
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -291,7 +292,8 @@ def plot(
     ax.set_xticks(range(len(order)), [name.replace("/", "\n") for name in order])  # split-by
     ax.set_xlabel("curriculum")
     ax.set_ylabel(f"final-task {metric.replace('_', ' ')}")
-    ax.set_title(f"{task}, final task: {final}\n{budget}, {seeds} seeds", fontsize=10)
+    heading = textwrap.fill(f"{task}, final task: {final}", 36)  # the panel is narrow
+    ax.set_title(f"{heading}\n{budget}, {seeds} seeds", fontsize=10)
     if nonnegative:
         ax.set_ylim(bottom=0)
     ax.grid(axis="y", alpha=0.3)
