@@ -288,7 +288,8 @@ def plot(
         ax.scatter(x + rng.uniform(-0.12, 0.12, len(values)), values, color="tab:blue", zorder=3)
     frames = sorted({r.frames for r in results})
     budget = f"{frames[0]:,} frames each" if len(frames) == 1 else "unequal frame budgets"
-    seeds = len({r.seed for r in results})
+    counts = sorted({sum(r.curriculum == name for r in results) for name in order})
+    seeds = str(counts[0]) if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
     ax.set_xticks(range(len(order)), [name.replace("/", "\n") for name in order])  # split-by
     ax.set_xlabel("curriculum")
     ax.set_ylabel(f"final-task {metric.replace('_', ' ')}")
