@@ -370,9 +370,7 @@ class BaodingEnv(HandTaskEnv):
         Bit for bit the array path's numbers (tested): the same operations in the same order,
         three-value sums left to right as numpy reduces them (longer sums stay numpy calls).
         """
-        balls = self._balls_one(i)
-        targets = self._targets_one(i)
-        err = [t - b for t, b in zip(targets, balls, strict=True)]
+        balls, targets, err = self._ball_targets_one(i)
         d1 = math.sqrt(err[0] * err[0] + err[1] * err[1] + err[2] * err[2])
         d2 = math.sqrt(err[3] * err[3] + err[4] * err[4] + err[5] * err[5])
         drop = float(self.drop_threshold[i])
@@ -389,11 +387,14 @@ class BaodingEnv(HandTaskEnv):
             self._write_ball_obs_one(i, balls, targets, err)
         return reward
 
-    def _balls_one(self, i: int) -> list[float]:
-        """Env ``i``'s ball centres ``[x1, y1, z1, x2, y2, z2]`` from the gathered state."""
+    def _ball_targets_one(self, i: int) -> tuple[list[float], list[float], list[float]]:
+        """Env ``i``'s ball centres, world targets (:meth:`_targets_one`) and target - ball
+        errors, ``[x1, y1, z1, x2, y2, z2]`` each, from the gathered state."""
         q = self.qpos[i].tolist()
         a1, a2 = self._ball_adr
-        return q[a1 : a1 + 3] + q[a2 : a2 + 3]
+        balls = q[a1 : a1 + 3] + q[a2 : a2 + 3]
+        targets = self._targets_one(i)
+        return balls, targets, [t - b for t, b in zip(targets, balls, strict=True)]
 
     def _targets_one(self, i: int) -> list[float]:
         """Env ``i``'s world target positions ``[x1, y1, z1, x2, y2, z2]`` as
@@ -432,9 +433,7 @@ class BaodingEnv(HandTaskEnv):
     def _reset_obs(self, idx: Rows) -> None:
         """Observation rows of envs ``idx`` from the gathered state (used at reset)."""
         if type(idx) is int:  # one env: as _advance_one
-            balls, targets = self._balls_one(idx), self._targets_one(idx)
-            err = [t - b for t, b in zip(targets, balls, strict=True)]
-            self._write_ball_obs_one(idx, balls, targets, err)
+            self._write_ball_obs_one(idx, *self._ball_targets_one(idx))
             return
         balls = self._balls[idx]
         targets = self._targets_world(idx)

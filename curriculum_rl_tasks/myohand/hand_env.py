@@ -480,7 +480,8 @@ class HandTaskEnv:
         """:meth:`_finish_step` of the one env ``i``, on Python scalars (the same numbers)."""
         row = self.terms[i]
         row[:] = terms
-        # numpy's own sum: from eight values on its order is pairwise, not left to right
+        # numpy's own sum: over longer rows it does not add left to right (the one-env test
+        # caught a 9-term reward one ulp off)
         reward = float(row_dot(self.weights[i], row))
         self.episode_return[i] += reward
         self.solved_steps[i] += solved

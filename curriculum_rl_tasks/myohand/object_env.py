@@ -183,6 +183,10 @@ class ObjectTaskEnv(HandTaskEnv):
         :attr:`one_env_floats`)."""
         raise NotImplementedError
 
+    def _object_joints_one(self, i: int) -> list[float]:
+        """Env ``i``'s six object joint values from the gathered state, as Python floats."""
+        return self.qpos[i, self._obj_q].tolist()
+
     # ---------------------------------------------------------------------------- internals
 
     def _draw_rsi(self, i: int, params: ObjectParams, u: np.ndarray) -> None:

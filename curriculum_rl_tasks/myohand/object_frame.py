@@ -35,6 +35,8 @@ class ObjectFrame:
     Attributes:
         pos: ``[3]`` world position of the body origin at zero joint values.
         rot: ``[3, 3]`` its world orientation there.
+        pos_floats, rot_floats: the same as Python floats (``rot`` row-major), for the one-env
+            methods (``*_floats``).
     """
 
     pos: np.ndarray
@@ -44,9 +46,8 @@ class ObjectFrame:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "aligned", bool(np.array_equal(self.rot, np.eye(3))))
-        # The same as Python floats, for the one-env methods (*_floats).
-        object.__setattr__(self, "_pos", self.pos.tolist())
-        object.__setattr__(self, "_rot", self.rot.ravel().tolist())
+        object.__setattr__(self, "pos_floats", self.pos.tolist())
+        object.__setattr__(self, "rot_floats", self.rot.ravel().tolist())
 
     @classmethod
     def of_body(cls, model: mujoco.MjModel, body: int) -> ObjectFrame:
@@ -81,16 +82,16 @@ class ObjectFrame:
     def position_floats(self, joints: list[float]) -> list[float]:
         """:meth:`position` of one env's six joint values, on Python floats (the same
         numbers)."""
-        p, t = self._pos, joints
+        p, t = self.pos_floats, joints
         if self.aligned:
             return [p[0] + t[0], p[1] + t[1], p[2] + t[2]]
-        return _rotated(p, self._rot, t[0], t[1], t[2])
+        return _rotated(p, self.rot_floats, t[0], t[1], t[2])
 
     def axis_floats(self, joints: list[float]) -> list[float]:
         """:meth:`axis` (of local axis 2) for one env's six joint values, on Python floats."""
         sa, sb = math.sin(joints[3]), math.sin(joints[4])
         ca, cb = math.cos(joints[3]), math.cos(joints[4])
-        return _rotated(None, self._rot, sb, -sa * cb, ca * cb)
+        return _rotated(None, self.rot_floats, sb, -sa * cb, ca * cb)
 
     def euler_floats(self, joints: list[float]) -> list[float]:
         """:meth:`euler` of one env's six joint values, on Python floats (the same numbers)."""

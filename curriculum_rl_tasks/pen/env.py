@@ -101,7 +101,6 @@ class PenEnv(ObjectTaskEnv):
         # The last observation's alignment (the diff terms' previous values, final_*).
         self.pos_dist = np.zeros(n)
         self.rot_cos = np.zeros(n)
-        self._frame_pos = self._frame.pos.tolist()
 
     # --------------------------------------------------------------- RecordableEnv (optional)
 
@@ -169,12 +168,11 @@ class PenEnv(ObjectTaskEnv):
         return terms, solved, dropped, act_norm, context
 
     def _observe_one(self, i: int) -> tuple[Any, ...]:
-        a = self.scene.qpos_adr
-        q = self.qpos[i].tolist()[a : a + 6]
+        q = self._object_joints_one(i)
         pos = self._frame.position_floats(q)
         axis = self._frame.axis_floats(q)
         goal_axis = self.goal_axis[i].tolist()
-        pos_err = [p - c for p, c in zip(pos, self._frame_pos, strict=True)]
+        pos_err = [p - c for p, c in zip(pos, self._frame.pos_floats, strict=True)]
         rot_err = [x - g for x, g in zip(axis, goal_axis, strict=True)]
         e0, e1, e2 = pos_err
         pos_dist = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)

@@ -205,8 +205,7 @@ class ReorientEnv(ObjectTaskEnv):
         return terms, solved, dropped, act_norm, context
 
     def _observe_one(self, i: int) -> tuple[Any, ...]:
-        a = self.scene.qpos_adr
-        q = self.qpos[i].tolist()[a : a + 6]
+        q = self._object_joints_one(i)
         pos = self._frame.position_floats(q)
         euler = self._frame.euler_floats(q)
         goal_pos, goal_euler = self.goal_pos[i].tolist(), self.goal_euler[i].tolist()
