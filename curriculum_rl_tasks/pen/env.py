@@ -49,7 +49,7 @@ from curriculum_rl_tasks.myohand.draws import scale
 from curriculum_rl_tasks.myohand.hand_env import NJ, NU, PROPRIO_HEAD, Rows, obs_layout
 from curriculum_rl_tasks.myohand.object_env import Evaluation, EvaluationOne, ObjectTaskEnv
 from curriculum_rl_tasks.myohand.object_scene import ObjectScene
-from curriculum_rl_tasks.myohand.rotations import euler_to_mat
+from curriculum_rl_tasks.myohand.rotations import euler_to_mat, slerp
 from curriculum_rl_tasks.pen import scene as scene_lib
 from curriculum_rl_tasks.pen.params import PAPER, REWARD_TERMS, PenEnvConfig, PenParams
 
@@ -128,6 +128,8 @@ class PenEnv(ObjectTaskEnv):
         euler = np.zeros(3)
         euler[:2] = scale(u[_U_GOAL_ROT : _U_GOAL_ROT + 2], p.goal_rot)
         goal_mat = euler_to_mat(euler)
+        if p.goal_distance != 1.0:
+            goal_mat = slerp(self._frame.rot, goal_mat, p.goal_distance)
         self.goal_euler[i] = euler
         self.goal_axis[i] = goal_mat[:, 2]
         self.solved_cosine[i] = p.solved_cosine

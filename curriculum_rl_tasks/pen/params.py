@@ -33,6 +33,9 @@ class PenParams(ObjectParams):
     # Goal orientation: intrinsic x-y'-z'' Euler angles (U(min, max), U(min, max), 0) per
     # episode; the goal is the direction of the pen's axis (bottom -> top).
     goal_rot: Range = (-1.0, 1.0)
+    # The goal is this fraction of the way from the pen's default orientation (lying across the
+    # palm) to the drawn one (slerp): 0 = keep the pen as it lies, 1 = the drawn goal (the task).
+    goal_distance: float = 1.0
     # P(reference-state init): the pen starts partway between its default pose and the goal.
     rsi_probability: float = 0.0
     # RSI start: U(min, max) fraction of the way from the goal orientation back to the default
@@ -65,6 +68,8 @@ class PenParams(ObjectParams):
 
     def __post_init__(self) -> None:
         self._check_ranges_and_rsi(("goal_rot", "rsi_distance"))
+        if not 0.0 <= self.goal_distance <= 1.0:
+            raise ValueError(f"goal_distance must be in [0, 1], got {self.goal_distance}")
         if not -1.0 <= self.solved_cosine < 1.0 or self.drop_threshold <= 0.0:
             raise ValueError("solved_cosine must be in [-1, 1) and drop_threshold > 0")
 

@@ -38,6 +38,7 @@ PLUGIN = TaskPlugin(
     curricula={
         "sds": curricula.sds,
         "range_only": curricula.range_only,
+        "goal_distance": curricula.goal_distance,
         "none": curricula.none,
     },
     default_curriculum="sds",

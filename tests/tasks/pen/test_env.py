@@ -140,6 +140,31 @@ def test_rsi_interpolates_between_goal_and_start(make_env) -> None:
     assert left == pytest.approx(env.rsi_distance * whole, abs=1e-9)
 
 
+@pytest.mark.parametrize("distance", [0.0, 0.3, 1.0])
+def test_goal_distance_turns_the_goal_from_the_default_orientation(make_env, distance) -> None:  # noqa: ANN001
+    """The goal is ``goal_distance`` of the way (slerp) from the pen's default orientation to
+    the drawn one: 0 keeps the pen as it lies, 1 is the task's goal."""
+    env = make_env(16, dataclasses.replace(PAPER, goal_distance=distance), seed=4)
+    obs = env.reset()
+    drawn = rotations.euler_to_mat(env.goal_euler)
+    start = np.tile(env.scene.frame.rot, (16, 1, 1))
+    goal = np.stack([rotations.slerp(env.scene.frame.rot, r, distance) for r in drawn])
+    assert obs[:, J["obj_des_rot"]] == pytest.approx(goal[:, :, 2], abs=1e-6)
+    assert rotations.rotation_angle(start, goal) == pytest.approx(
+        distance * rotations.rotation_angle(start, drawn), abs=1e-9
+    )
+    cos = np.einsum("ij,ij->i", obs[:, J["obj_rot"]], obs[:, J["obj_des_rot"]])
+    if distance == 0.0:  # a hold: the pen lies on its goal from the start
+        assert cos == pytest.approx(np.ones(16), abs=1e-6)
+    if distance == 1.0:
+        assert np.array_equal(env.goal_axis, drawn[:, :, 2])  # no slerp at all
+
+
+def test_goal_distance_must_be_a_fraction() -> None:
+    with pytest.raises(ValueError, match=r"goal_distance must be in \[0, 1\], got 1.5"):
+        dataclasses.replace(PAPER, goal_distance=1.5)
+
+
 def test_reward_terms_and_weights(make_env) -> None:
     env = make_env(4, dataclasses.replace(MYOSUITE, weight_pos_align_diff=2.0, weight_solved=3.0))
     for prev, r in helpers.steps_until_an_end(env, 10):
