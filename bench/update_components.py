@@ -20,9 +20,19 @@ geometrically, mean ``--episode-length`` steps, 21 by default as measured in the
 Baoding run). Variants run interleaved for ``--rounds`` rounds of one epoch each (same batch,
 same minibatch order per round); the table gives the median ms per minibatch, the update's
 frames/s at 10 epochs and the time relative to ours. One torch thread (the trainer's default).
-Then one line per minibatch shape (T, B) = (32, 1), (16, 2), (128, 8), (200, 16): a whole
-minibatch step with the critic thread against one thread. The critic thread needs a second core
-that nothing else uses while the update runs; on a loaded machine it measures the contention.
+Then, per minibatch shape (T, B) = (32, 1), (16, 2), (128, 8), (200, 16):
+
+* the recurrent core: the fused C++ LSTM (``algo.recurrent_core=fused``,
+  ``curriculum_rl/models/lstm_core.py``) against ``nn.LSTM``, forward and backward of the actor's
+  and the critic's LSTM layers as the update runs them (normalised observations without
+  gradient, a loss on the outputs), with the largest relative difference of their gradients;
+* a whole minibatch step (both networks, TorchRL's loss, clip, Adam) with the fused core against
+  ``nn.LSTM``;
+* a whole minibatch step with the critic thread against one thread. The critic thread needs a
+  second core that nothing else uses while the update runs; on a loaded machine it measures the
+  contention.
+
+The rows above use the trainer's default core (``auto``: fused where it builds).
 
 Usage::
 
@@ -41,7 +51,8 @@ from contextlib import contextmanager
 import torch
 from tensordict import TensorDict
 
-from curriculum_rl.models import recurrent
+from curriculum_rl.models import lstm_core, recurrent
+from curriculum_rl.models.lstm_core import run_lstm
 from curriculum_rl.models.normalization import RunningMeanStd
 from curriculum_rl.models.policy import CollectorPolicy
 from curriculum_rl.models.recurrent import RecurrentActor, RecurrentCritic, RecurrentTrunk
@@ -90,6 +101,7 @@ def make_batch(
         h = {k: td.get(("next", k)) for k in h}
         steps.append(td.exclude("next"))
     batch = torch.stack(steps, dim=1)
+    set_core(actor, critic, "auto")  # the trainer's default (build_networks)
     batch.set("advantage", torch.randn(num_envs, steps_per_env, 1, generator=g))
     batch.set("value_target", torch.randn(num_envs, steps_per_env, 1, generator=g))
     return batch, actor, critic
@@ -183,6 +195,82 @@ def run(setting: str, rounds: int, mean_length: float) -> None:
 SHAPES = ((32, 1), (16, 2), (128, 8), (200, 16))  # (T, B) of a minibatch
 
 
+def core_ratios(rounds: int, input_grad: bool = False) -> None:
+    """The fused core against nn.LSTM on the actor's and critic's LSTM layers, interleaved.
+    ``input_grad``: the input needs its gradient too (the update's observations do not)."""
+    if lstm_core.fused_core() is None:
+        print(f"\nrecurrent core: unavailable here ({lstm_core.fused_core_unavailable()})")
+        return
+    what = "with the input's gradient" if input_grad else "as the update runs them"
+    print(f"\nrecurrent core (fused C++ LSTM) against nn.LSTM, LSTM layers only, {what}:")
+    for steps, envs in SHAPES:
+        native, fused, error = core_ratio(steps, envs, rounds, input_grad)
+        print(
+            f"    recurrent core vs nn.LSTM at ({steps}, {envs}): {native / fused:.2f}x "
+            f"(fwd+bwd, actor+critic; {native * 1e3:.2f} -> {fused * 1e3:.2f} ms; "
+            f"gradients equal to {error:.0e})"
+        )
+
+
+def core_ratio(
+    steps: int, envs: int, rounds: int, input_grad: bool, reps: int = 10
+) -> tuple[float, float, float]:
+    """``(nn.LSTM s, fused s, largest relative gradient difference)`` at one shape."""
+    torch.manual_seed(0)
+    layers = [torch.nn.LSTM(OBS, 256, batch_first=True) for _ in range(2)]  # actor's, critic's
+    x = torch.randn(envs, steps, OBS, requires_grad=input_grad)
+    state = (0.1 * torch.randn(1, envs, 256), 0.1 * torch.randn(1, envs, 256))
+
+    def step(core: str) -> list[torch.Tensor]:
+        for layer in layers:
+            layer.zero_grad(set_to_none=True)
+        loss = sum(run_lstm(layer, x, state, core).square().sum() for layer in layers)
+        loss.backward()
+        return [p.grad for layer in layers for p in layer.parameters()]
+
+    error = max(
+        float((a - b).abs().max() / a.abs().max())
+        for a, b in zip(step("native"), step("fused"), strict=True)
+    )
+    times: dict[str, list[float]] = {"native": [], "fused": []}
+    for _ in range(rounds):
+        for core in times:
+            t = time.perf_counter()
+            for _ in range(reps):
+                step(core)
+            times[core].append((time.perf_counter() - t) / reps)
+    return statistics.median(times["native"]), statistics.median(times["fused"]), error
+
+
+def set_core(actor: RecurrentActor, critic: RecurrentCritic, core: str) -> None:
+    actor.trunk.core = critic.trunk.core = core
+
+
+def step_ratios(rounds: int, mean_length: float, reps: int = 20) -> None:
+    """One minibatch step with the fused core against nn.LSTM at each shape, interleaved."""
+    if lstm_core.fused_core() is None:
+        return
+    print("\nminibatch step (critic thread), fused core against nn.LSTM:")
+    for steps, envs in SHAPES:
+        batch, actor, critic = make_batch(mean_length, seed=1, num_envs=envs, steps_per_env=steps)
+        settings = {**PPO_SETTINGS, "minibatch_size": steps * envs, "sequence_length": steps}
+        ppo = PPO(actor, critic, {**settings, "update_threads": 2})
+        times: dict[str, list[float]] = {"native": [], "fused": []}
+        for r in range(rounds + 1):
+            for core in times:
+                set_core(actor, critic, core)
+                t = time.perf_counter()
+                for _ in range(reps):
+                    ppo.update(batch)
+                if r:  # round 0 warms up
+                    times[core].append((time.perf_counter() - t) / reps)
+        native, fused = statistics.median(times["native"]), statistics.median(times["fused"])
+        print(
+            f"    fused core vs nn.LSTM, minibatch step at ({steps}, {envs}): "
+            f"{native / fused:.2f}x ({native * 1e3:.1f} -> {fused * 1e3:.1f} ms)"
+        )
+
+
 def thread_ratios(rounds: int, mean_length: float, reps: int = 20) -> None:
     """One minibatch step (actor and critic forward and backward, gradient clip, Adam) at each
     minibatch shape, with the critic on a second thread against one thread, interleaved."""
@@ -213,7 +301,12 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--episode-length", type=float, default=21.0)
     parser.add_argument(
-        "--no-shapes", action="store_true", help="skip the per-shape critic-thread ratios"
+        "--no-shapes", action="store_true", help="skip the per-shape core and thread ratios"
+    )
+    parser.add_argument(
+        "--input-grad",
+        action="store_true",
+        help="time the core with the LSTM input's gradient too (a layer inside a larger network)",
     )
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -221,6 +314,8 @@ def main() -> None:
     for setting in args.settings:
         run(setting, args.rounds, args.episode_length)
     if not args.no_shapes:
+        core_ratios(args.rounds, args.input_grad)
+        step_ratios(args.rounds, args.episode_length)
         thread_ratios(args.rounds, args.episode_length)
     print(f"\ntotal {time.time() - started:.0f} s")
 

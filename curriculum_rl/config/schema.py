@@ -13,6 +13,9 @@ from typing import Any
 
 from omegaconf import MISSING
 
+# algo.recurrent_core: the LSTM of the update (curriculum_rl/models/lstm_core.py).
+RECURRENT_CORES = ("auto", "fused", "native")
+
 
 @dataclass
 class TaskConfig:
@@ -97,6 +100,10 @@ class AlgoConfig:
     # env workers and physics threads wait, so their core is free then; 1 for a machine with one
     # core per job.
     update_threads: int = 2
+    # The LSTM of the update's sequence mode: `auto` the fused C++ core where it builds (a
+    # compiler and ninja; ~2x nn.LSTM on Table 2's minibatches) and nn.LSTM otherwise, `fused`
+    # that core or an error, `native` nn.LSTM (see curriculum_rl/models/lstm_core.py).
+    recurrent_core: str = "auto"
     # Running observation normalisation (clipped at obs_clip).
     normalize_observations: bool = True
     # Scale rewards by the running std of the discounted return (clipped at reward_clip).

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from curriculum_rl.config.errors import ConfigError
+from curriculum_rl.config.schema import RECURRENT_CORES
 from curriculum_rl.curriculum.transition import HANDOFFS
 
 ADVANTAGE_NORMS = ("minibatch", "sequence")
@@ -25,6 +26,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "curriculum.after_last": ("continue", "stop"),
     "curriculum.handoff": HANDOFFS,
     "algo.advantage_norm": ADVANTAGE_NORMS,
+    "algo.recurrent_core": RECURRENT_CORES,
 }
 
 

@@ -28,6 +28,7 @@ from typing import Any
 import torch
 from torch import nn
 
+from curriculum_rl.models.lstm_core import check_core, run_lstm
 from curriculum_rl.models.normalization import RunningMeanStd
 
 
@@ -91,7 +92,13 @@ def length_buckets(lengths: torch.Tensor) -> list[torch.Tensor]:
 
 
 class RecurrentTrunk(nn.Module):
-    """Normalise → LSTM → MLP; the shared body of the actor and the critic networks."""
+    """Normalise → LSTM → MLP; the shared body of the actor and the critic networks.
+
+    ``core`` is the LSTM implementation of sequence mode (``auto``, ``fused`` or ``native``:
+    :mod:`curriculum_rl.models.lstm_core`); step mode always runs ``torch.lstm_cell``.
+    """
+
+    core: str = "native"
 
     def __init__(
         self,
@@ -151,7 +158,7 @@ class RecurrentTrunk(nn.Module):
             keep = (~is_init[:, 0]).to(h.dtype).view(-1, 1, 1)
             h0 = (h[:, 0] * keep).transpose(0, 1).contiguous()
             c0 = (c[:, 0] * keep).transpose(0, 1).contiguous()
-            out, _ = self.lstm(x.reshape(b, t, -1), (h0, c0))
+            out = run_lstm(self.lstm, x.reshape(b, t, -1), (h0, c0), self.core)
             return self.mlp(out)
         segment, position, starts = segment_layout(is_init)
         lengths = torch.diff(starts, append=torch.tensor([b * t], device=starts.device))
@@ -174,7 +181,7 @@ class RecurrentTrunk(nn.Module):
                 h_start[members].transpose(0, 1).contiguous(),
                 c_start[members].transpose(0, 1).contiguous(),
             )
-            y, _ = self.lstm(padded, state)
+            y = run_lstm(self.lstm, padded, state, self.core)
             out[steps] = y[step_slot[steps], position[steps]]
         return self.mlp(out.reshape(b, t, -1))
 
@@ -270,6 +277,9 @@ def build_networks(cfg: Any, obs_dim: int, act_dim: int) -> tuple[RecurrentActor
         int(a.lstm_layers),
     )
     critic = RecurrentCritic(norm, obs_dim, int(a.lstm_hidden), mlp_sizes, int(a.lstm_layers))
+    core = str(a.get("recurrent_core", "native")) if hasattr(a, "get") else "native"
+    check_core(core)
+    actor.trunk.core = critic.trunk.core = core
     return actor, critic
 
 
