@@ -120,6 +120,9 @@ class AlgoConfig:
     mlp_hidden: list[int] = field(default_factory=lambda: [256, 256])
     # Initial log standard deviation of the Gaussian policy.
     log_std_init: float = -2.0
+    # Initial mean of the Gaussian policy (the bias of its mean layer, the same for every action):
+    # 0 is the reference's; a negative value starts a muscle-driven policy with low excitation.
+    action_mean_init: float = 0.0
 
 
 @dataclass

@@ -189,9 +189,13 @@ class RecurrentTrunk(nn.Module):
 class GaussianHead(nn.Module):
     """Mean from features and a state-independent log-std (one per action)."""
 
-    def __init__(self, in_features: int, action_dim: int, log_std_init: float) -> None:
+    def __init__(
+        self, in_features: int, action_dim: int, log_std_init: float, mean_init: float = 0.0
+    ) -> None:
         super().__init__()
         self.mean = nn.Linear(in_features, action_dim)
+        if mean_init:
+            nn.init.constant_(self.mean.bias, float(mean_init))
         self.log_std = nn.Parameter(torch.full((action_dim,), float(log_std_init)))
 
     def forward(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -211,10 +215,11 @@ class RecurrentActor(nn.Module):
         mlp_hidden: Sequence[int] = (256, 256),
         log_std_init: float = -2.0,
         lstm_layers: int = 1,
+        mean_init: float = 0.0,
     ) -> None:
         super().__init__()
         self.trunk = RecurrentTrunk(obs_norm, obs_dim, lstm_hidden, mlp_hidden, lstm_layers)
-        self.head = GaussianHead(self.trunk.out_features, action_dim, log_std_init)
+        self.head = GaussianHead(self.trunk.out_features, action_dim, log_std_init, mean_init)
 
     def step(self, obs, h, c, is_init):  # noqa: ANN001, ANN201 (documented in RecurrentTrunk)
         """One step: ``(loc, scale, h_next, c_next)``."""
@@ -275,6 +280,7 @@ def build_networks(cfg: Any, obs_dim: int, act_dim: int) -> tuple[RecurrentActor
         mlp_sizes,
         float(a.log_std_init),
         int(a.lstm_layers),
+        float(a.get("action_mean_init", 0.0)) if hasattr(a, "get") else 0.0,
     )
     critic = RecurrentCritic(norm, obs_dim, int(a.lstm_hidden), mlp_sizes, int(a.lstm_layers))
     core = str(a.get("recurrent_core", "native")) if hasattr(a, "get") else "native"

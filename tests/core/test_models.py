@@ -173,3 +173,14 @@ def test_step_mode_lstm_cells_equal_one_nn_lstm_step(layers):
     torch.testing.assert_close(out, ref[:, 0], rtol=1e-5, atol=1e-6)
     torch.testing.assert_close(h1, ref_h.transpose(0, 1), rtol=1e-5, atol=1e-6)
     torch.testing.assert_close(c1, ref_c.transpose(0, 1), rtol=1e-5, atol=1e-6)
+
+
+def test_action_mean_init_sets_the_initial_mean() -> None:
+    """``algo.action_mean_init`` is the bias of the mean layer; 0 keeps PyTorch's initialisation."""
+    from curriculum_rl.models.recurrent import build_networks
+    from tests.helpers import compose
+
+    relaxed, _ = build_networks(compose(["task=pointmass", "algo.action_mean_init=-1"]), 5, 3)
+    assert torch.equal(relaxed.head.mean.bias, torch.full((3,), -1.0))
+    default, _ = build_networks(compose(["task=pointmass"]), 5, 3)
+    assert not torch.equal(default.head.mean.bias, torch.zeros(3))
