@@ -101,8 +101,9 @@ class AlgoConfig:
     # core per job.
     update_threads: int = 2
     # The LSTM of the update's sequence mode: `auto` the fused C++ core where it builds (a
-    # compiler and ninja; ~2x nn.LSTM on Table 2's minibatches) and nn.LSTM otherwise, `fused`
-    # that core or an error, `native` nn.LSTM (see curriculum_rl/models/lstm_core.py).
+    # compiler and ninja; faster than nn.LSTM at PPO's small minibatches, bench/README.md) and
+    # nn.LSTM otherwise, `fused` that core or an error, `native` nn.LSTM (the same gradients to
+    # float rounding; curriculum_rl/models/lstm_core.py).
     recurrent_core: str = "auto"
     # Running observation normalisation (clipped at obs_clip).
     normalize_observations: bool = True

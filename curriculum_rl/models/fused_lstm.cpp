@@ -1,21 +1,21 @@
 // One LSTM layer over a whole batch-first sequence, forward and backward, for the small CPU
-// minibatches of PPO-LSTM. A prototype for bench/lstm_core_prototype/run.py, not used by the
-// trainer.
+// minibatches of PPO-LSTM: the fused core of curriculum_rl/models/lstm_core.py, which builds
+// this file with -O3 -march=native and calls it from an autograd function.
 //
 // In training, nn.LSTM on the CPU runs oneDNN's RNN primitive (aten::mkldnn_rnn_layer and its
 // backward). Here each step is one loop in C++ with no ATen call inside: the recurrent product
-// by a register-blocked kernel that streams the weight once per step, then the gate activations
-// in place (a vectorised exp to ~1 ulp). The input projection (forward) and the input and weight
-// gradients (backward) are one matrix product each over all steps. Float32, hidden size a
-// multiple of 32, the gate order nn.LSTM's (i, f, g, o). Build with -O3 -march=native.
+// by a register-blocked kernel that streams the packed weight once per step, then the gate
+// activations in place (a vectorised exp to ~1 ulp). The input projection (forward) and the
+// input and weight gradients (backward) are one matrix product each over all steps, through the
+// same kernel. Float32, hidden size a multiple of 32, the gate order nn.LSTM's (i, f, g, o).
 #include <torch/extension.h>
 
 #ifdef __AVX512F__
 #include <immintrin.h>
 #endif
 
-#include <cstdint>
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <vector>
 

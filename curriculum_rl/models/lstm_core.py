@@ -1,18 +1,20 @@
 """The recurrent core of sequence mode: ``nn.LSTM`` or the fused C++ LSTM (``fused_lstm.cpp``).
 
-PPO-LSTM trains on small minibatches (Table 2: one 32-step sequence), where ``nn.LSTM``'s CPU
-path (oneDNN's RNN primitive) is far from the arithmetic the layer needs. The fused core runs
-one layer over a whole sequence in C++: the input projection as one matrix product, each step as
-one loop (a register-blocked recurrent product, vectorised gate activations), and the weight
-gradients as one product each over all steps. It gives ``nn.LSTM``'s outputs and gradients to
-float rounding (a test checks 1e-5; `bench/update_components.py` measures the speed).
+PPO-LSTM trains on small minibatches (Table 2: one 32-step sequence). The fused core runs one
+layer over a whole sequence in C++: the input projection as one matrix product, each step as one
+loop (a register-blocked recurrent product, vectorised gate activations), and the weight
+gradients as one product each over all steps, all through its own AVX-512-friendly kernel. It
+gives ``nn.LSTM``'s outputs and gradients to float rounding (a test checks 1e-5) and runs
+forward and backward faster than ``nn.LSTM``'s CPU path (oneDNN's RNN primitive) at these
+sizes (``bench/update_components.py``; figures in ``bench/README.md``).
 
 The core is built from source on first use with ``torch.utils.cpp_extension`` (a C++ compiler
-and ninja; ~30 s once, then cached by PyTorch per source, flags and CPU). ``algo.recurrent_core``
-picks it: ``auto`` (the default) uses it where it builds and the layer qualifies and otherwise
-``nn.LSTM``; ``fused`` insists on it (an error says why it cannot be used); ``native`` is
-``nn.LSTM`` always. It serves float32 CPU tensors of unidirectional, batch-first layers with
-biases, no projection, no dropout between layers, and a hidden size that is a multiple of 32.
+and ninja; ~20-30 s once, then cached by PyTorch per source, flags and CPU).
+``algo.recurrent_core`` picks it: ``auto`` (the default) uses it where it builds and the layer
+qualifies and otherwise ``nn.LSTM``; ``fused`` insists on it (an error says why it cannot be
+used); ``native`` is ``nn.LSTM`` always. It serves float32 CPU tensors of unidirectional,
+batch-first layers with biases, no projection, no dropout between layers, and a hidden size
+that is a multiple of 32.
 """
 
 from __future__ import annotations
@@ -72,7 +74,7 @@ def _load() -> tuple[ModuleType | None, str]:
         _ninja_on_path()
         if not cpp_extension.is_ninja_available():
             return None, "ninja is not installed (pip install ninja)"
-        log.info("loading the fused LSTM core (built once per machine, ~30 s)")
+        log.info("loading the fused LSTM core (built once per machine, ~20-30 s)")
         module = cpp_extension.load(
             f"curriculum_rl_fused_lstm_{_cpu_tag()}",
             [str(_SOURCE)],
