@@ -228,9 +228,10 @@ void product(float* C, int64_t ldc, Operand A, const Panels& B, int64_t M, bool 
 
 // The panel width for M rows of A: few rows (the per-step products at batch 1-7) take wide
 // panels, as the weight streams through; many rows take 8 x 2 blocks, as the arithmetic
-// bounds them.
+// bounds them. The width divides N whenever 2 * W does (the products write whole panels, and
+// the per-step ones write into unpadded rows of 4H or H columns).
 int64_t panel_width(int64_t M, int64_t N) {
-  if (M >= 8 || N <= 2 * W) return 2 * W;
+  if (M >= 8 || N % (4 * W) != 0) return 2 * W;
   if (M >= 4 || N % (8 * W) != 0) return 4 * W;
   return 8 * W;
 }

@@ -25,7 +25,10 @@ def relative_error(a: torch.Tensor, b: torch.Tensor) -> float:
 
 
 @needs_core
-@pytest.mark.parametrize(("t", "b", "hidden"), [(32, 1, 256), (16, 3, 64), (7, 8, 32), (5, 17, 96)])
+@pytest.mark.parametrize(
+    ("t", "b", "hidden"),
+    [(32, 1, 256), (16, 3, 64), (7, 8, 32), (5, 17, 96), (6, 1, 96), (4, 5, 160)],
+)
 def test_layer_equals_nn_lstm_outputs_and_gradients(t: int, b: int, hidden: int) -> None:
     torch.manual_seed(0)
     lstm = torch.nn.LSTM(23, hidden, batch_first=True)
