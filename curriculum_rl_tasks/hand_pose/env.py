@@ -7,11 +7,13 @@ Semantics (MyoSuite 3.0.0 ``envs/myo/tasks/basic/arm/pose.py`` and ``terms/base_
 unless stated):
 
 * Reset. Per episode a full-range target ``t* ~ U(ASL_LOW, ASL_HIGH)`` per joint (drawn first,
-  as MyoSuite) and a start pose ``s`` (``"random"``: ``U(joint range)`` per joint; ``"rest"``:
-  qpos0) are drawn. The target is ``t = s + d_t (t* - s)`` with ``d_t = target_distance`` (the
-  reference's ``target_distance``, measured from the episode's start; 1 = MyoSuite), and the hand
-  starts at ``(1 - d_s) t + d_s s`` with ``d_s = init_distance`` (the reference's SDS reset; 1 =
-  at ``s``). Velocities, activations and controls start at 0.
+  as MyoSuite; with ``target_pool = k > 0`` instead one of the first ``k`` of a fixed sequence
+  of such draws, :data:`TARGET_POOL`, picked by the draw's first uniform) and a start pose
+  ``s`` (``"random"``: ``U(joint range)`` per joint; ``"rest"``: qpos0) are drawn. The target
+  is ``t = s + d_t (t* - s)`` with ``d_t = target_distance`` (the reference's
+  ``target_distance``, measured from the episode's start; 1 = MyoSuite), and the hand starts at
+  ``(1 - d_s) t + d_s s`` with ``d_s = init_distance`` (the reference's SDS reset; 1 = at
+  ``s``). Velocities, activations and controls start at 0.
 * Observation (``joints``, 108) of step ``k``: the post-physics state -- joint angles, joint
   velocities x dt, ``pose_err = target - qpos`` and the muscle activations. MyoSuite computes the
   same numbers after an extra ``mj_forward``; none of them needs one here (no kinematics at all).
@@ -33,6 +35,7 @@ import numpy as np
 from curriculum_rl_tasks.hand_pose.params import (
     ASL_HIGH,
     ASL_LOW,
+    MAX_TARGET_POOL,
     MYOSUITE,
     PAPER,
     HandPoseEnvConfig,
@@ -51,6 +54,10 @@ _ASL_HIGH = np.asarray(ASL_HIGH)
 # Per-reset uniforms: the full-range target, then the random start.
 _U_TARGET = slice(0, NJ)
 _U_START = slice(NJ, 2 * NJ)
+# The fixed full-range targets that target_pool picks from (seeded once, the same everywhere).
+TARGET_POOL = scale_each(
+    np.random.default_rng(20221).random((MAX_TARGET_POOL, NJ)), _ASL_LOW, _ASL_HIGH
+)
 
 
 class HandPoseEnv(FreeHandEnv):
@@ -89,7 +96,10 @@ class HandPoseEnv(FreeHandEnv):
     # --------------------------------------------------------------------------- task hooks
 
     def _draw(self, i: int, p: HandPoseParams, u: np.ndarray) -> np.ndarray:
-        full = scale_each(u[_U_TARGET], _ASL_LOW, _ASL_HIGH)
+        if p.target_pool:
+            full = TARGET_POOL[min(int(u[0] * p.target_pool), p.target_pool - 1)]
+        else:
+            full = scale_each(u[_U_TARGET], _ASL_LOW, _ASL_HIGH)
         if p.start == "random":
             start = scale_each(u[_U_START], self._jlo, self._jhi)
         else:

@@ -33,6 +33,8 @@ ASL_HIGH: tuple[float, ...] = (
 # MyoSuite's pose thresholds: bonus at pose_thd and 1.5 pose_thd, penalty/done above 2 pi.
 MYOSUITE_POSE_THRESHOLD = 0.7
 FAR_THRESHOLD = 2.0 * math.pi
+# The largest target pool (see HandPoseParams.target_pool).
+MAX_TARGET_POOL = 4096
 
 
 @dataclass(frozen=True)
@@ -42,6 +44,10 @@ class HandPoseParams:
     # Target distance d: per joint, target = start + d (U(ASL_LOW, ASL_HIGH) - start); 1 = the
     # full ASL range (MyoSuite), 0.5 from the rest start = the paper's half range around rest.
     target_distance: float = 1.0
+    # Target pool: 0 = a fresh full-range draw per episode (MyoSuite); k > 0 = one of the first
+    # k draws of a fixed sequence (the same on every machine and seed; nested, so a pool of 16
+    # holds the pool of 4), picked uniformly per episode.
+    target_pool: int = 0
     # Start pose: "random" = U(joint range) per joint (MyoSuite's reset_type "random"), "rest" =
     # qpos0, all joints 0, the open hand (reset_type "init").
     start: str = "random"
@@ -72,6 +78,11 @@ class HandPoseParams:
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {v}")
+        if not 0 <= self.target_pool <= MAX_TARGET_POOL:
+            raise ValueError(
+                f"target_pool must be in [0, {MAX_TARGET_POOL}] (0 = fresh draws), "
+                f"got {self.target_pool}"
+            )
         if self.pose_threshold <= 0.0 or self.bonus_factor < 1.0:
             raise ValueError("pose_threshold must be > 0 and bonus_factor >= 1")
         if self.far_threshold <= self.pose_threshold:

@@ -23,6 +23,9 @@ PLUGIN = TaskPlugin(
     primary_metric="solved_fraction",
     curricula={
         "target_distance": curricula.target_distance,
+        "init_distance": curricula.init_distance,
+        "tolerance": curricula.tolerance,
+        "target_pool": curricula.target_pool,
         "half_range": curricula.half_range,
         "none": curricula.none,
     },

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from curriculum_rl.envs.mujoco_batch import muscle_ctrl
-from curriculum_rl_tasks.hand_pose.env import OBS_LAYOUT
+from curriculum_rl_tasks.hand_pose.env import OBS_LAYOUT, TARGET_POOL
 from curriculum_rl_tasks.hand_pose.params import ASL_HIGH, ASL_LOW, MYOSUITE, PAPER
 from tests.tasks import helpers
 
@@ -111,6 +111,26 @@ def test_target_distance_is_measured_from_the_start(make_env, start: str) -> Non
     zero = make_env(4, dataclasses.replace(MYOSUITE, target_distance=0.0, start=start))
     obs = zero.reset()
     assert np.abs(obs[:, J["pose_err"]]).max() < 1e-6  # targets on the start pose
+
+
+def test_target_pool_picks_nested_fixed_targets(make_env) -> None:
+    # Pool k: the first k of one fixed sequence of full-range draws, whatever the env's seed.
+    assert ((TARGET_POOL >= LO) & (TARGET_POOL <= HI)).all()
+    for k in (1, 8):
+        for seed in (0, 1):
+            env = make_env(64, dataclasses.replace(PAPER, target_pool=k), seed=seed)
+            env.reset()
+            env.reset()  # a second episode each: still from the pool
+            full = 2.0 * env.target  # the rest start, target_distance 0.5
+            hits = np.isclose(full[:, None, :], TARGET_POOL[None, :k, :], atol=1e-12).all(-1)
+            assert (hits.sum(axis=1) == 1).all()
+            assert len(set(hits.argmax(axis=1))) == k  # 64 episodes use all of 1 or 8
+    fresh = make_env(64, PAPER)
+    fresh.reset()
+    hits = np.isclose(2.0 * fresh.target[:, None, :], TARGET_POOL[None], atol=1e-12).all(-1)
+    assert not hits.any()  # target_pool 0: fresh draws, as MyoSuite
+    with pytest.raises(ValueError, match="target_pool must be in"):
+        dataclasses.replace(PAPER, target_pool=-1)
 
 
 def test_init_distance_is_the_sds_reset(make_env) -> None:

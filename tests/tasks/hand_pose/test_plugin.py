@@ -13,8 +13,10 @@ import pytest
 from curriculum_rl.curriculum.criteria import AnyOf, Never
 from curriculum_rl.run_objects import build_curriculum, resolve_env_config
 from curriculum_rl_tasks.hand_pose import curricula
+from curriculum_rl_tasks.hand_pose.env import HandPoseEnv
 from curriculum_rl_tasks.hand_pose.params import ASL_HIGH, ASL_LOW, MYOSUITE, PAPER
 from curriculum_rl_tasks.hand_pose.plugin import PLUGIN
+from curriculum_rl_tasks.myohand.free_hand_curricula import knob_ladder, promotion
 from tests.helpers import compose
 from tests.tasks.helpers import gymnasium_step, plugin_fixture
 
@@ -24,7 +26,9 @@ registered = plugin_fixture("hand_pose")
 def test_plugin_declaration() -> None:
     assert PLUGIN.name == "hand_pose" and PLUGIN.primary_metric == "solved_fraction"
     assert PLUGIN.default_curriculum == "target_distance"
-    assert set(PLUGIN.curricula) == {"target_distance", "half_range", "none"}
+    assert set(PLUGIN.curricula) == {
+        "target_distance", "init_distance", "tolerance", "target_pool", "half_range", "none"
+    }  # fmt: skip
     assert PLUGIN.variants == {"myosuite": MYOSUITE, "paper": PAPER}
     assert [m.name for m in PLUGIN.metrics] == ["solved_fraction", "pose_error", "effort"]
     assert dict(PLUGIN.recording_presets) == {"control": (("paper", 1000),)}
@@ -43,6 +47,74 @@ def test_target_distance_curriculum_grows_to_the_final_task() -> None:
     assert all(dataclasses.replace(s.params, target_distance=0.5) == PAPER for s in paper)
     with pytest.raises(ValueError):
         curricula.target_distance(final="other")
+
+
+def test_init_distance_curriculum_moves_the_start_back_to_rest() -> None:
+    stages = curricula.init_distance()
+    assert [s.name for s in stages] == ["01_start_0.5", "02_start_0.65", "03_start_0.8", "04_final"]
+    assert [s.params.init_distance for s in stages] == [0.5, 0.65, 0.8, 1.0]
+    assert stages[-1].params == PAPER and isinstance(stages[-1].criterion, Never)
+    assert all(isinstance(s.criterion, AnyOf) for s in stages[:-1])
+    assert all(dataclasses.replace(s.params, init_distance=1.0) == PAPER for s in stages)
+    assert [s.params.init_distance for s in curricula.init_distance([0.5, 1.0, 1.5])] == [0.5, 1]
+    assert curricula.init_distance(final="myosuite")[-1].params == MYOSUITE
+
+
+def test_tolerance_curriculum_tightens_to_the_final_threshold() -> None:
+    stages = curricula.tolerance()
+    assert [s.params.pose_threshold for s in stages] == [1.5, 1.25, 1.0, 0.8]
+    assert [s.name for s in stages] == [
+        "01_tolerance_1.5", "02_tolerance_1.25", "03_tolerance_1", "04_final"
+    ]  # fmt: skip
+    assert stages[-1].params == PAPER and isinstance(stages[-1].criterion, Never)
+    assert all(isinstance(s.criterion, AnyOf) for s in stages[:-1])
+    # Only the threshold changes: the control task's targets, start and reward throughout.
+    assert all(dataclasses.replace(s.params, pose_threshold=0.8) == PAPER for s in stages)
+    # Values that are not looser than the final task's are dropped; MyoSuite's final works too.
+    short = curricula.tolerance(thresholds=[0.5, 0.8, 1.2])
+    assert [s.params.pose_threshold for s in short] == [1.2, 0.8]
+    myo = curricula.tolerance(final="myosuite")
+    assert [s.params.pose_threshold for s in myo] == [1.5, 1.25, 1.0, 0.7]
+    assert myo[-1].params == MYOSUITE
+    with pytest.raises(ValueError, match="thresholds must be >= 0"):
+        curricula.tolerance(thresholds=[-1.0, 1.2])
+
+
+def test_target_pool_curriculum_grows_the_pool_then_draws_fresh() -> None:
+    stages = curricula.target_pool()
+    assert [s.name for s in stages] == ["01_pool_1", "02_pool_8", "03_pool_64", "04_final"]
+    assert [s.params.target_pool for s in stages] == [1, 8, 64, 0]
+    assert stages[-1].params == PAPER and isinstance(stages[-1].criterion, Never)
+    assert all(isinstance(s.criterion, AnyOf) for s in stages[:-1])
+    assert all(dataclasses.replace(s.params, target_pool=0) == PAPER for s in stages)
+    assert curricula.target_pool(pools=[4], final="myosuite")[-1].params == MYOSUITE
+    for bad in ([0, 8], [8, 4], [4, 4]):
+        with pytest.raises(ValueError, match="pools must be rising"):
+            curricula.target_pool(pools=bad)
+
+
+def test_knob_ladder_direction_is_checked() -> None:
+    with pytest.raises(ValueError, match="easier must be"):
+        rule = promotion(0.5, 1, 0, 1)
+        knob_ladder(PAPER, "pose_threshold", [1.0], "v", "t", "{}", "f", rule, easier="up")
+
+
+def test_tolerance_stage_counts_looser_steps_as_solved() -> None:
+    # A relaxed hand (zero excitation) from rest stays ~1.65 rad from the control task's
+    # targets: part of its steps are solved at 1.8 rad, none at the final 0.8, and the reward's
+    # solved term (-e + solved with the control task's weights) follows the same threshold.
+    def relaxed_solved(threshold: float) -> float:
+        env = HandPoseEnv(8, dataclasses.replace(PAPER, pose_threshold=threshold), seed=0)
+        env.reset()
+        for _ in range(100):
+            result = env.step(np.full((8, 39), -1.0))
+            e = np.linalg.norm(env.target - env.qpos, axis=1)
+            np.testing.assert_allclose(result.reward, -e + (e < threshold), rtol=1e-5)
+        assert np.asarray(result.truncated).all()
+        return float(np.mean(result.episode["solved_fraction"]))
+
+    assert relaxed_solved(0.8) == 0.0
+    assert 0.3 < relaxed_solved(1.8) < 1.0
 
 
 def test_half_range_and_none() -> None:
