@@ -28,11 +28,12 @@ from curriculum_rl_tasks.myohand.free_hand_curricula import knob_ladder, promoti
 FINALS: dict[str, HandPoseParams] = {"myosuite": MYOSUITE, "paper": PAPER}
 DISTANCES = (0.1, 0.2, 0.35, 0.5, 0.75)
 # Pose thresholds (rad, 23-joint norm) before the control task's 0.8. Letting the hand go from
-# rest solves 0.10 of the control task's steps at 1.5 (0.37 at 1.6, none at 1.2).
+# rest solves 0.15 of the control task's steps at 1.5 and none at 1.25
+# (bench/constant_actions.py).
 TOLERANCES = (1.5, 1.25, 1.0)
 POOLS = (1, 8, 64)
 # Where the hand starts, as the fraction of the way back from the target to the start pose.
-# Letting the hand go solves 0.17 of the control task's steps from 0.5 and none from 0.75.
+# Letting the hand go solves 0.17 of the control task's steps from 0.5 and none from 0.65.
 INIT_DISTANCES = (0.5, 0.65, 0.8)
 
 
